@@ -1,0 +1,1 @@
+"""Sub-commands of `glovelab`: each module defines ``register(subparsers)``."""

@@ -1,0 +1,1 @@
+"""The FastAPI web layer: REST API, page, figure builders."""
