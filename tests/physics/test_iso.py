@@ -18,8 +18,8 @@ from app.physics.iso import band_transmissibility
         (10**2.7, 0.0314),
     ],
 )
-def test_wh_matches_tabulated_values(f, expected):
-    assert abs(wh_weighting([f])[0]) == pytest.approx(expected, rel=5e-3)
+def test_wh_matches_tabulated_values_to_3_significant_figures(f, expected):
+    assert float(f"{abs(wh_weighting([f])[0]):.3g}") == expected
 
 
 def test_wh_limits():
