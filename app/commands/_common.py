@@ -1,4 +1,4 @@
-"""Helpers shared by sub-commands: parameter options and spectrum CSV output."""
+"""Helpers shared by sub-commands: the model parameter options."""
 
 from __future__ import annotations
 
@@ -6,11 +6,9 @@ import argparse
 import json
 from pathlib import Path
 
-import numpy as np
+from app.physics import Model
 
-from app.physics import Model, Spectrum
-
-__all__ = ["add_parameter_options", "parameter_help", "parse_parameters", "write_canonical_csv"]
+__all__ = ["add_parameter_options", "parameter_help", "parse_parameters"]
 
 
 def parameter_help(model: Model) -> str:
@@ -73,19 +71,3 @@ def parse_parameters(args: argparse.Namespace) -> dict[str, float]:
                 f"--set {item!r}: parameter {name.strip()} = {text!r} is not a number"
             ) from None
     return values
-
-
-def write_canonical_csv(spectrum: Spectrum, path: Path) -> None:
-    """Write a spectrum as ``frequency_hz,real,imag`` (with ``std`` and ``coherence`` if set)."""
-    columns = [spectrum.freq_hz, spectrum.values.real, spectrum.values.imag]
-    header = ["frequency_hz", "real", "imag"]
-    for name in ("std", "coherence"):
-        arr = getattr(spectrum, name)
-        if arr is not None:
-            columns.append(arr)
-            header.append(name)
-    data = np.column_stack(columns)
-    with open(path, "w", encoding="utf-8", newline="\n") as fh:
-        fh.write(f"# quantity: {spectrum.quantity}; unit: {spectrum.unit}\n")
-        fh.write(",".join(header) + "\n")
-        np.savetxt(fh, data, delimiter=",", fmt="%.17g")

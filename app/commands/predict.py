@@ -7,9 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
+from app.io import write_spectrum_csv
 from app.physics import Spectrum, iso10819_rating, paper_model, predict, transmissibility
 
-from ._common import add_parameter_options, parameter_help, parse_parameters, write_canonical_csv
+from ._common import add_parameter_options, parameter_help, parse_parameters
 
 __all__ = ["iso_grid_hz", "register", "run"]
 
@@ -54,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         for quantity in ("apparent_mass", "dynamic_stiffness", "transmissibility"):
-            write_canonical_csv(result.spectrum(quantity), args.out / f"{quantity}.csv")
+            write_spectrum_csv(result.spectrum(quantity), args.out / f"{quantity}.csv")
         print(f"wrote apparent_mass.csv, dynamic_stiffness.csv, transmissibility.csv to {args.out}")
     verdict = "anti-vibration" if rating.anti_vibration else "not anti-vibration"
     print(

@@ -20,6 +20,11 @@ def run(args: argparse.Namespace) -> int:
     """Start uvicorn on the FastAPI app."""
     import uvicorn
 
-    uvicorn.run("app.web.main:create_app", factory=True, host=args.host, port=args.port,
-                workers=args.workers)
+    uvicorn.run(
+        "app.web.main:create_app",
+        factory=True,
+        host=args.host,
+        port=args.port,
+        workers=args.workers,
+    )
     return 0

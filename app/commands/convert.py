@@ -1,0 +1,51 @@
+"""``glovelab convert``: normalise spectrum files to canonical CSV, or take a group median."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from app.io import read_spectrum, write_spectrum_csv
+from app.measure import median_spectrum
+from app.physics import QUANTITIES
+
+__all__ = ["register", "run"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``convert`` sub-command."""
+    parser = sub.add_parser(
+        "convert",
+        help="normalise a spectrum file (CSV dialect, .mat, JSON) to canonical CSV",
+        description="Read any accepted spectrum file (CSV with aliases, units, ; or tab, decimal "
+        "comma; MATLAB .mat; JSON) and write the canonical frequency_hz,real,imag CSV. With "
+        "--median, read several files of one quantity and write their median (median modulus "
+        "and median unwrapped phase, subjects' spread as std).",
+    )
+    parser.add_argument("inputs", nargs="+", type=Path, metavar="IN", help="spectrum file(s)")
+    parser.add_argument("--quantity", required=True, choices=QUANTITIES, help="what the files hold")
+    parser.add_argument("--out", required=True, type=Path, metavar="OUT.csv", help="output CSV")
+    parser.add_argument(
+        "--median", action="store_true", help="write the median of all inputs (a subject group)"
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Convert one file, or write the median of several."""
+    if not args.median and len(args.inputs) > 1:
+        raise ValueError(f"{len(args.inputs)} input files: give one, or use --median")
+    spectra = [read_spectrum(path, args.quantity) for path in args.inputs]
+    for spectrum in spectra:
+        for warning in spectrum.meta.get("warnings", []):
+            print(f"warning: {warning}")
+    if args.median:
+        group = median_spectrum(spectra, name=f"median of {len(spectra)}")
+        result = group.spectrum
+        f = result.freq_hz
+        print(f"median of {group.n} spectra on {f.size} frequencies, {f[0]:g}-{f[-1]:g} Hz")
+    else:
+        result = spectra[0]
+    write_spectrum_csv(result, args.out)
+    print(f"wrote {args.out} ({args.quantity}, {len(result)} frequencies)")
+    return 0

@@ -1,0 +1,303 @@
+"""Shared low-level parsing: size limit, decoding, delimited text tables and MATLAB files."""
+
+from __future__ import annotations
+
+import io
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.io
+
+from .errors import SpectrumFormatError
+
+#: Leading bytes of a MATLAB level-5 (v4-v7.2) MAT file.
+MAT_MAGIC = b"MATLAB 5.0"
+
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_NONFINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
+_UNIT = re.compile(r"^(.*?)\s*[\(\[]\s*([^\)\]]*?)\s*[\)\]]\s*$")
+_DELIMITERS = {"\t": "tab", ";": "semicolon", ",": "comma"}
+
+
+@dataclass(frozen=True)
+class Source:
+    """Raw bytes of an input and the label used in messages."""
+
+    data: bytes
+    label: str
+    suffix: str
+
+
+@dataclass(frozen=True)
+class Table:
+    """A parsed delimited text table.
+
+    Attributes
+    ----------
+    header_line : int
+        1-based line number of the header row.
+    names : list of str
+        Normalised column names (lower case, units removed).
+    units : list of str
+        Unit given in parentheses or brackets, or ``""``.
+    raw_names : list of str
+        Header cells as written.
+    data : ndarray
+        Numeric cells, shape ``(rows, columns)``.
+    lines : ndarray
+        1-based line number of every data row.
+    comments : list of tuple
+        ``(line, text)`` of every ``#`` comment line, text without the ``#``.
+    delimiter : str
+        The delimiter found.
+    """
+
+    header_line: int
+    names: list[str]
+    units: list[str]
+    raw_names: list[str]
+    data: np.ndarray
+    lines: np.ndarray
+    comments: list[tuple[int, str]]
+    delimiter: str
+
+
+def load_source(source, name: str | None, max_bytes: int) -> Source:
+    """Return the bytes of a path or bytes input, refusing more than `max_bytes`."""
+    if isinstance(source, (bytes, bytearray, memoryview)):
+        data, label, suffix = bytes(source), name or "<upload>", Path(name or "").suffix
+    elif isinstance(source, (str, Path)):
+        path = Path(source)
+        label, suffix = name or str(source), path.suffix
+        with open(path, "rb") as fh:
+            data = fh.read(max_bytes + 1)
+    else:
+        raise TypeError(f"expected a path or bytes, got {type(source).__name__}")
+    if len(data) > max_bytes:
+        line, column = _position(data, max_bytes)
+        raise SpectrumFormatError(
+            f"file is larger than the limit of {max_bytes} bytes (expected at most that size)",
+            label,
+            line,
+            column,
+        )
+    return Source(data, label, suffix.lower())
+
+
+def is_mat(src: Source) -> bool:
+    """Return True when the input is a MATLAB MAT file (by content or by suffix)."""
+    return src.data.startswith(MAT_MAGIC) or (src.suffix == ".mat" and b"\0" in src.data[:128])
+
+
+def _position(data: bytes, offset: int) -> tuple[int, int]:
+    """Return the 1-based line and column of byte `offset`."""
+    head = data[:offset]
+    line = head.count(b"\n") + 1
+    start = head.rfind(b"\n") + 1
+    return line, len(head[start:].decode("utf-8", errors="replace")) + 1
+
+
+def decode(src: Source) -> str:
+    """Return the text of a UTF-8 input (BOM allowed), refusing binary content."""
+    nul = src.data.find(b"\0")
+    if nul >= 0:
+        line, column = _position(src.data, nul)
+        raise SpectrumFormatError(
+            "binary content (a NUL byte): expected a UTF-8 text file or a MATLAB .mat file",
+            src.label,
+            line,
+            column,
+        )
+    try:
+        text = src.data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        offset = exc.start + (3 if src.data.startswith(b"\xef\xbb\xbf") else 0)
+        line, column = _position(src.data, offset)
+        raise SpectrumFormatError(
+            f"byte 0x{src.data[offset]:02x} is not UTF-8 text: expected a UTF-8 text file",
+            src.label,
+            line,
+            column,
+        ) from None
+    bad = re.search(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]", text)
+    if bad:
+        line = text.count("\n", 0, bad.start()) + 1
+        column = bad.start() - (text.rfind("\n", 0, bad.start()) + 1) + 1
+        raise SpectrumFormatError(
+            f"control character 0x{ord(bad.group()):02x}: expected printable text",
+            src.label,
+            line,
+            column,
+        )
+    return text
+
+
+def split_name(cell: str) -> tuple[str, str]:
+    """Return the normalised column name and the unit of a header cell."""
+    cell = cell.strip().strip('"').strip("'").strip()
+    match = _UNIT.match(cell)
+    name, unit = (match.group(1), match.group(2)) if match else (cell, "")
+    name = re.sub(r"[\s\-]+", "_", name.strip().lower())
+    return name, unit.strip()
+
+
+def parse_table(text: str, label: str, expected: str) -> Table:
+    """Parse a delimited text table with a header row; refuse it naming line and column.
+
+    Parameters
+    ----------
+    text : str
+        Decoded file content.
+    label : str
+        File name for messages.
+    expected : str
+        What the header should name, for the missing-header message.
+    """
+    raw_lines = text.splitlines()
+    comments: list[tuple[int, str]] = []
+    rows: list[tuple[int, str]] = []
+    for number, line in enumerate(raw_lines, start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if stripped.startswith("#"):
+            comments.append((number, stripped[1:].strip()))
+        else:
+            rows.append((number, line))
+    if not rows:
+        raise SpectrumFormatError(
+            f"empty file: expected a header row ({expected}) and data rows",
+            label,
+            len(raw_lines) + 1,
+            1,
+        )
+    header_line, header = rows[0]
+    delimiter = next((d for d in _DELIMITERS if d in header), None)
+    if delimiter is None:
+        raise SpectrumFormatError(
+            f"header {header.strip()!r} has a single column: expected {expected} separated by "
+            "commas, semicolons or tabs",
+            label,
+            header_line,
+            1,
+        )
+    cells = header.split(delimiter)
+    decimal_comma = delimiter != ","
+    for j, cell in enumerate(cells, start=1):
+        if _is_number(cell.strip(), decimal_comma):
+            raise SpectrumFormatError(
+                f"missing header: found the number {cell.strip()!r} where a column name was "
+                f"expected ({expected})",
+                label,
+                header_line,
+                j,
+            )
+        if not cell.strip():
+            raise SpectrumFormatError(
+                f"empty column name: expected {expected}", label, header_line, j
+            )
+    names, units = zip(*(split_name(c) for c in cells), strict=True)
+    ncol = len(cells)
+    data = np.empty((len(rows) - 1, ncol))
+    lines = np.empty(len(rows) - 1, dtype=int)
+    for i, (number, line) in enumerate(rows[1:]):
+        parts = line.split(delimiter)
+        if len(parts) != ncol:
+            column = min(len(parts), ncol) + 1
+            raise SpectrumFormatError(
+                f"{len(parts)} cells where the header has {ncol}: expected {ncol} cells "
+                f"separated by {_DELIMITERS[delimiter]}s",
+                label,
+                number,
+                column,
+            )
+        for j, part in enumerate(parts):
+            data[i, j] = _number(part.strip(), decimal_comma, label, number, j + 1, cells[j])
+        lines[i] = number
+    return Table(
+        header_line,
+        list(names),
+        list(units),
+        [c.strip() for c in cells],
+        data,
+        lines,
+        comments,
+        delimiter,
+    )
+
+
+def _is_number(cell: str, decimal_comma: bool) -> bool:
+    if decimal_comma:
+        cell = cell.replace(",", ".")
+    return bool(_NUMBER.fullmatch(cell) or _NONFINITE.fullmatch(cell))
+
+
+def _number(cell: str, decimal_comma: bool, label: str, line: int, column: int, header: str):
+    text = cell.replace(",", ".") if decimal_comma else cell
+    if _NUMBER.fullmatch(text):
+        return float(text)
+    column_name = header.strip()
+    if _NONFINITE.fullmatch(text):
+        raise SpectrumFormatError(
+            f"{cell!r} in column {column_name!r}: expected a finite number (NaN and infinity "
+            "are refused)",
+            label,
+            line,
+            column,
+        )
+    what = "empty cell" if not cell else f"{cell!r} is not a number"
+    hint = " (decimal comma is accepted only with ; or tab delimiters)" if "," in cell else ""
+    raise SpectrumFormatError(
+        f"{what} in column {column_name!r}: expected a number{hint}", label, line, column
+    )
+
+
+def load_mat(src: Source) -> dict[str, np.ndarray]:
+    """Return the variables of a MAT file as arrays, refusing unreadable files."""
+    try:
+        raw = scipy.io.loadmat(io.BytesIO(src.data), squeeze_me=True)
+    except NotImplementedError:
+        raise SpectrumFormatError(
+            "MATLAB v7.3 (HDF5) files are not supported: expected a file saved with "
+            "save(..., '-v7')",
+            src.label,
+        ) from None
+    except Exception as exc:  # scipy raises many types for corrupt files
+        raise SpectrumFormatError(
+            f"not a readable MATLAB .mat file ({exc}): expected a MAT file saved with -v7 or "
+            "earlier",
+            src.label,
+        ) from None
+    return {k.lower(): v for k, v in raw.items() if not k.startswith("__")}
+
+
+def mat_vector(vars_: dict, key: str, label: str, dtype=float) -> np.ndarray:
+    """Return MAT variable `key` as a finite 1-D vector, refusing anything else."""
+    value = np.asarray(vars_[key])
+    if value.dtype.kind not in "biufc":
+        raise SpectrumFormatError(
+            f"variable {key!r} holds {value.dtype} data: expected a numeric vector",
+            label,
+            column=key,
+        )
+    if value.ndim > 1 and sum(n > 1 for n in value.shape) > 1:
+        raise SpectrumFormatError(
+            f"variable {key!r} has shape {value.shape}: expected a vector", label, column=key
+        )
+    value = np.atleast_1d(value.reshape(-1))
+    if dtype is float and value.dtype.kind == "c":
+        raise SpectrumFormatError(
+            f"variable {key!r} is complex: expected real numbers", label, column=key
+        )
+    value = value.astype(complex if value.dtype.kind == "c" else float)
+    bad = np.flatnonzero(~np.isfinite(value))
+    if bad.size:
+        raise SpectrumFormatError(
+            f"variable {key!r} element {bad[0] + 1} is {value[bad[0]]}: expected finite numbers",
+            label,
+            int(bad[0]) + 1,
+            key,
+        )
+    return value

@@ -1,0 +1,536 @@
+"""Spectrum files: CSV dialects, MATLAB .mat and JSON in; canonical CSV and JSON out.
+
+Accepted CSV (see ``DESIGN.md``, "Data contracts"): a header row naming ``frequency_hz`` (aliases
+``frequency``, ``freq``, ``f``, ``hz``) and either ``real``, ``imag`` or ``magnitude``
+(``mag``, ``abs``), ``phase_deg`` (``phase``; ``phase_rad`` in radians), optional ``std`` (of the
+complex value) and ``coherence``. Names are case-insensitive and may carry a unit in parentheses
+or brackets, which is honoured (``Frequency (kHz)``, ``Phase [rad]``, ``Magnitude (g)``,
+``Real (N/mm)``). Comma, semicolon or tab delimiters, ``#`` comment lines, UTF-8 with or without
+BOM, decimal comma with semicolon or tab delimiters. Rows out of frequency order are sorted and
+the fact recorded in ``spectrum.meta["warnings"]`` (a list of strings; no Python warning is
+issued). A ``# quantity: NAME`` comment, as the canonical writer emits, must match the quantity
+asked for.
+
+Every refusal is a `SpectrumFormatError` naming file, line and column (for MAT and JSON input:
+element index and variable or field name) and what was expected; nothing half-parsed is returned.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+
+from app.physics import QUANTITIES, UNITS, Spectrum
+
+from ._table import decode, is_mat, load_mat, load_source, mat_vector, parse_table
+from .errors import SpectrumFormatError
+
+__all__ = [
+    "DEFAULT_MAX_BYTES",
+    "MIN_ROWS",
+    "read_spectrum",
+    "spectrum_from_json",
+    "spectrum_to_csv",
+    "spectrum_to_json",
+    "write_spectrum_csv",
+]
+
+#: Default size limit of a spectrum file [bytes].
+DEFAULT_MAX_BYTES = 10_000_000
+#: Fewest frequencies a spectrum file must hold.
+MIN_ROWS = 5
+
+_ALIASES = {
+    "frequency": ("frequency_hz", "frequency", "freq", "freq_hz", "f", "hz"),
+    "real": ("real", "re", "real_part"),
+    "imag": ("imag", "im", "imaginary", "imag_part"),
+    "magnitude": ("magnitude", "mag", "abs", "modulus"),
+    "phase": ("phase_deg", "phase", "phase_rad", "angle"),
+    "std": ("std", "sd", "stdev", "std_dev", "sigma"),
+    "coherence": ("coherence", "coh", "gamma2"),
+}
+_CANONICAL = {alias: key for key, names in _ALIASES.items() for alias in names}
+_FREQ_UNITS = {"": 1.0, "hz": 1.0, "khz": 1e3, "rad/s": 1 / (2 * np.pi)}
+_PHASE_UNITS = {
+    "deg": "deg",
+    "degree": "deg",
+    "degrees": "deg",
+    "°": "deg",
+    "rad": "rad",
+    "radian": "rad",
+    "radians": "rad",
+}
+_VALUE_UNITS = {
+    "apparent_mass": {"kg": 1.0, "g": 1e-3},
+    "dynamic_stiffness": {"n/m": 1.0, "n/mm": 1e3, "kn/m": 1e3},
+    "transmissibility": {"1": 1.0, "-": 1.0, "ratio": 1.0},
+}
+_NO_UNIT = {"", "1", "-"}
+_EXPECTED = "frequency_hz and real,imag or magnitude,phase_deg"
+
+
+def _check_quantity(quantity: str) -> None:
+    if quantity not in UNITS:
+        raise ValueError(f"quantity {quantity!r} is not one of {', '.join(QUANTITIES)}")
+
+
+def read_spectrum(
+    source, quantity: str, name: str | None = None, *, max_bytes: int = DEFAULT_MAX_BYTES
+) -> Spectrum:
+    """Read a spectrum file (CSV, MATLAB .mat or JSON; path or bytes) of the given quantity.
+
+    Parameters
+    ----------
+    source : str, Path or bytes
+        File path, or the file's bytes.
+    quantity : str
+        ``apparent_mass``, ``dynamic_stiffness`` or ``transmissibility``.
+    name : str, optional
+        Label used in messages and on the spectrum (default: the file name).
+    max_bytes : int
+        Size limit [bytes]; a larger input is refused.
+
+    Returns
+    -------
+    Spectrum
+        Sorted by frequency, in SI units; ``meta["warnings"]`` lists what was repaired
+        (unsorted rows) and ``meta["format"]`` the format read.
+
+    Raises
+    ------
+    SpectrumFormatError
+        The input was refused; the message names file, line, column and what was expected.
+    """
+    _check_quantity(quantity)
+    src = load_source(source, name, max_bytes)
+    if is_mat(src):
+        return _from_mat(load_mat(src), quantity, src.label)
+    text = decode(src)
+    if text.lstrip().startswith(("{", "[")):
+        try:
+            obj = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise SpectrumFormatError(
+                f"invalid JSON ({exc.msg}): expected a spectrum object",
+                src.label,
+                exc.lineno,
+                exc.colno,
+            ) from None
+        return spectrum_from_json(obj, quantity, name=src.label)
+    return _from_csv(text, quantity, src.label)
+
+
+def _unit_scale(unit: str, table: dict, label: str, line: int, column: int, what: str) -> float:
+    key = unit.lower().replace(" ", "")
+    if key == "" or key in table:
+        return table.get(key, 1.0)
+    raise SpectrumFormatError(
+        f"unit {unit!r} of column {what!r} is not understood: expected "
+        f"{', '.join(u for u in table if u) or 'no unit'}",
+        label,
+        line,
+        column,
+    )
+
+
+def _from_csv(text: str, quantity: str, label: str) -> Spectrum:
+    table = parse_table(text, label, _EXPECTED)
+    hl = table.header_line
+    for line, comment in table.comments:
+        match = re.match(r"quantity\s*:\s*([A-Za-z_]+)", comment)
+        if match and match.group(1) != quantity:
+            raise SpectrumFormatError(
+                f"the file declares quantity {match.group(1)!r}: expected {quantity!r}",
+                label,
+                line,
+                comment.index(match.group(1)) + 2,
+            )
+    columns: dict[str, int] = {}
+    for j, alias in enumerate(table.names):
+        key = _CANONICAL.get(alias)
+        if key is None:
+            raise SpectrumFormatError(
+                f"unknown column {table.raw_names[j]!r}: expected frequency_hz, real, imag, "
+                "magnitude, phase_deg, phase_rad, std or coherence (or an alias: frequency, "
+                "freq, f, hz, re, im, mag, abs, phase, sd, coh)",
+                label,
+                hl,
+                j + 1,
+            )
+        if key in columns:
+            raise SpectrumFormatError(
+                f"column {table.raw_names[j]!r} repeats column {columns[key] + 1} "
+                f"({table.raw_names[columns[key]]!r}): expected each column once",
+                label,
+                hl,
+                j + 1,
+            )
+        columns[key] = j
+    ncol = len(table.names) + 1
+    if "frequency" not in columns:
+        raise SpectrumFormatError(
+            f"missing column frequency_hz: expected {_EXPECTED}", label, hl, ncol
+        )
+    cartesian = {"real", "imag"} & set(columns)
+    polar = {"magnitude", "phase"} & set(columns)
+    if cartesian and polar:
+        j = max(columns[k] for k in cartesian | polar)
+        raise SpectrumFormatError(
+            "both real/imag and magnitude/phase columns: expected one of the two forms",
+            label,
+            hl,
+            j + 1,
+        )
+    pair = ("real", "imag") if cartesian or not polar else ("magnitude", "phase")
+    for key in pair:
+        if key not in columns:
+            raise SpectrumFormatError(
+                f"missing column {key if key != 'phase' else 'phase_deg'}: expected {_EXPECTED}",
+                label,
+                hl,
+                ncol,
+            )
+    scales = {}
+    for key, j in columns.items():
+        unit = table.units[j]
+        raw = table.raw_names[j]
+        if key == "frequency":
+            if table.names[j] == "frequency_hz" and unit.lower() not in ("", "hz"):
+                raise SpectrumFormatError(
+                    f"column {raw!r} names Hz but gives unit {unit!r}: expected Hz",
+                    label,
+                    hl,
+                    j + 1,
+                )
+            scales[key] = _unit_scale(unit, _FREQ_UNITS, label, hl, j + 1, raw)
+        elif key == "phase":
+            implied = {"phase_deg": "deg", "phase_rad": "rad"}.get(table.names[j])
+            given = _PHASE_UNITS.get(unit.lower()) if unit else None
+            if unit and given is None:
+                raise SpectrumFormatError(
+                    f"unit {unit!r} of column {raw!r} is not understood: expected deg or rad",
+                    label,
+                    hl,
+                    j + 1,
+                )
+            if implied and given and implied != given:
+                raise SpectrumFormatError(
+                    f"column {raw!r} names {implied} but gives unit {unit!r}: expected {implied}",
+                    label,
+                    hl,
+                    j + 1,
+                )
+            scales[key] = np.pi / 180 if (given or implied or "deg") == "deg" else 1.0
+        elif key == "coherence":
+            if unit.lower() not in _NO_UNIT:
+                raise SpectrumFormatError(
+                    f"unit {unit!r} of column {raw!r}: expected coherence without a unit",
+                    label,
+                    hl,
+                    j + 1,
+                )
+            scales[key] = 1.0
+        else:
+            scales[key] = _unit_scale(unit, _VALUE_UNITS[quantity], label, hl, j + 1, raw)
+    data = table.data
+    locate = {key: (table.lines, j + 1) for key, j in columns.items()}
+    get = {key: data[:, j] * scales[key] for key, j in columns.items()}
+    if pair == ("real", "imag"):
+        values = get["real"] + 1j * get["imag"]
+    else:
+        _check_nonnegative(get["magnitude"], locate["magnitude"], label, "magnitude")
+        values = get["magnitude"] * np.exp(1j * get["phase"])
+    return _finish(
+        get["frequency"],
+        values,
+        get.get("std"),
+        get.get("coherence"),
+        quantity,
+        label,
+        locate,
+        table.header_line,
+        {"format": "csv", "delimiter": table.delimiter},
+    )
+
+
+def _check_nonnegative(values, where, label, what, upper=None) -> None:
+    lines, column = where
+    bad = (values < 0) if upper is None else (values < 0) | (values > upper)
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0])
+        expect = "a value >= 0" if upper is None else f"a value from 0 to {upper:g}"
+        raise SpectrumFormatError(
+            f"{what} {values[i]:g}: expected {expect}", label, int(lines[i]), column
+        )
+
+
+def _finish(freq, values, std, coherence, quantity, label, locate, end_line, meta) -> Spectrum:
+    """Check frequencies, counts and ranges, sort, and build the spectrum."""
+    lines, fcol = locate["frequency"]
+    if freq.size < MIN_ROWS:
+        raise SpectrumFormatError(
+            f"only {freq.size} data rows: expected at least {MIN_ROWS} frequencies",
+            label,
+            int(lines[-1]) + 1 if freq.size else end_line + 1,
+            1,
+        )
+    bad = np.flatnonzero(freq <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise SpectrumFormatError(
+            f"frequency {freq[i]:g} Hz: expected a positive frequency", label, int(lines[i]), fcol
+        )
+    if std is not None:
+        _check_nonnegative(std, locate["std"], label, "std")
+    if coherence is not None:
+        _check_nonnegative(coherence, locate["coherence"], label, "coherence", upper=1.0)
+    warnings = []
+    order = np.argsort(freq, kind="stable")
+    if np.any(np.diff(freq) < 0):
+        first = int(np.flatnonzero(np.diff(freq) < 0)[0]) + 1
+        warnings.append(
+            f"{label}: rows are not in increasing frequency order (line {int(lines[first])}); "
+            "they were sorted"
+        )
+    fs = freq[order]
+    dup = np.flatnonzero(np.diff(fs) == 0)
+    if dup.size:
+        a, b = sorted((int(order[dup[0]]), int(order[dup[0] + 1])))
+        raise SpectrumFormatError(
+            f"duplicate frequency {freq[b]:g} Hz, also on line {int(lines[a])}: expected each "
+            "frequency once",
+            label,
+            int(lines[b]),
+            fcol,
+        )
+    return Spectrum(
+        fs,
+        values[order],
+        quantity,
+        std=None if std is None else std[order],
+        coherence=None if coherence is None else coherence[order],
+        name=label,
+        meta={**meta, "warnings": warnings},
+    )
+
+
+def _from_mat(vars_: dict, quantity: str, label: str) -> Spectrum:
+    """Build a spectrum from MAT variables (frequency plus complex, real/imag or mag/phase)."""
+
+    def find(key):
+        return next((a for a in _ALIASES[key] if a in vars_), None)
+
+    fkey = find("frequency")
+    if fkey is None:
+        raise SpectrumFormatError(
+            f"no frequency vector among the variables {sorted(vars_)}: expected one named "
+            "frequency_hz (or freq, f)",
+            label,
+            column="frequency_hz",
+        )
+    freq = mat_vector(vars_, fkey, label)
+    n = freq.size
+    keys = {"frequency": fkey}
+    if find("real") and find("imag"):
+        keys["real"], keys["imag"] = find("real"), find("imag")
+    elif find("magnitude") and find("phase"):
+        keys["magnitude"], keys["phase"] = find("magnitude"), find("phase")
+    else:
+        complex_keys = [
+            k for k, v in vars_.items() if np.iscomplexobj(v) and np.size(v) == n and k != fkey
+        ]
+        preferred = [k for k in (quantity, "values", "value", "h", "frf") if k in complex_keys]
+        if not complex_keys:
+            raise SpectrumFormatError(
+                f"no complex vector of {n} values among {sorted(vars_)}: expected one, or "
+                "real/imag or magnitude/phase_deg vectors",
+                label,
+                column="values",
+            )
+        if len(complex_keys) > 1 and not preferred:
+            raise SpectrumFormatError(
+                f"several complex vectors {sorted(complex_keys)}: expected one, or one named "
+                f"{quantity!r} or 'values'",
+                label,
+                column="values",
+            )
+        keys["values"] = (preferred or complex_keys)[0]
+    for key in ("std", "coherence"):
+        if find(key) is not None:
+            keys[key] = find(key)
+    for k in keys.values():
+        size = np.size(vars_[k])
+        if size != n:
+            raise SpectrumFormatError(
+                f"variable {k!r} has {size} elements: expected {n}, as many as {fkey!r}",
+                label,
+                column=k,
+            )
+    index = np.arange(1, n + 1)
+    get = {
+        key: mat_vector(vars_, k, label, dtype=complex if key == "values" else float)
+        for key, k in keys.items()
+    }
+    if "values" in get:
+        values = get["values"]
+    elif "real" in get:
+        values = get["real"] + 1j * get["imag"]
+    else:
+        _check_nonnegative(get["magnitude"], (index, keys["magnitude"]), label, "magnitude")
+        scale = 1.0 if keys["phase"] == "phase_rad" else np.pi / 180
+        values = get["magnitude"] * np.exp(1j * scale * get["phase"])
+    extras = {key: get[key] for key in ("std", "coherence") if key in get}
+    locate = {key: (index, k) for key, k in keys.items()}
+    return _finish(
+        freq,
+        values,
+        extras.get("std"),
+        extras.get("coherence"),
+        quantity,
+        label,
+        locate,
+        0,
+        {"format": "mat"},
+    )
+
+
+def spectrum_to_json(spectrum: Spectrum) -> dict:
+    """Return the JSON dict form of a spectrum.
+
+    Keys ``quantity``, ``unit``, ``frequency_hz``, ``real``, ``imag`` and, when set, ``std``,
+    ``coherence`` and ``name``; arrays as lists of floats.
+    """
+    out = {
+        "quantity": spectrum.quantity,
+        "unit": spectrum.unit,
+        "frequency_hz": spectrum.freq_hz.tolist(),
+        "real": spectrum.values.real.tolist(),
+        "imag": spectrum.values.imag.tolist(),
+    }
+    for key in ("std", "coherence"):
+        arr = getattr(spectrum, key)
+        if arr is not None:
+            out[key] = arr.tolist()
+    if spectrum.name:
+        out["name"] = spectrum.name
+    return out
+
+
+def spectrum_from_json(obj, quantity: str | None = None, name: str | None = None) -> Spectrum:
+    """Build a spectrum from its JSON dict form, refusing bad fields by name and element.
+
+    Parameters
+    ----------
+    obj : dict
+        ``{"quantity", "unit", "frequency_hz", "real", "imag", "std"?, "coherence"?, "name"?}``.
+    quantity : str, optional
+        The quantity expected; ``obj["quantity"]`` must match it when both are given.
+    name : str, optional
+        Label for messages and the spectrum (default ``obj["name"]`` or ``<json>``).
+    """
+    label = name or (obj.get("name") if isinstance(obj, dict) else None) or "<json>"
+    if not isinstance(obj, dict):
+        raise SpectrumFormatError(
+            f"got a JSON {type(obj).__name__}: expected an object with frequency_hz, real, imag",
+            label,
+        )
+    given = obj.get("quantity", quantity)
+    if quantity is not None and given != quantity:
+        raise SpectrumFormatError(
+            f"quantity {given!r}: expected {quantity!r}", label, column="quantity"
+        )
+    if given not in UNITS:
+        raise SpectrumFormatError(
+            f"quantity {given!r}: expected one of {', '.join(QUANTITIES)}",
+            label,
+            column="quantity",
+        )
+    unit = obj.get("unit", UNITS[given])
+    if not isinstance(unit, str):
+        raise SpectrumFormatError(f"unit {unit!r}: expected a string", label, column="unit")
+    table = {**_VALUE_UNITS[given], UNITS[given].lower(): 1.0}
+    if unit.lower().replace(" ", "") not in table:
+        raise SpectrumFormatError(
+            f"unit {unit!r}: expected {', '.join(table)}", label, column="unit"
+        )
+    scale = table[unit.lower().replace(" ", "")]
+    arrays = {}
+    for key in ("frequency_hz", "real", "imag", "std", "coherence"):
+        if key not in obj:
+            if key in ("std", "coherence"):
+                continue
+            raise SpectrumFormatError(f"missing field {key!r}", label, column=key)
+        value = obj[key]
+        if not isinstance(value, list):
+            raise SpectrumFormatError(
+                f"field {key!r} is a {type(value).__name__}: expected a list of numbers",
+                label,
+                column=key,
+            )
+        for i, x in enumerate(value):
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not np.isfinite(x):
+                raise SpectrumFormatError(f"{x!r}: expected a finite number", label, i + 1, key)
+        arrays[key] = np.asarray(value, dtype=float)
+    n = arrays["frequency_hz"].size
+    for key, arr in arrays.items():
+        if arr.size != n:
+            raise SpectrumFormatError(
+                f"field {key!r} has {arr.size} values: expected {n}, as many as frequency_hz",
+                label,
+                column=key,
+            )
+    index = np.arange(1, n + 1)
+    locate = {
+        "frequency": (index, "frequency_hz"),
+        "std": (index, "std"),
+        "coherence": (index, "coherence"),
+    }
+    std = arrays.get("std")
+    return _finish(
+        arrays["frequency_hz"],
+        (arrays["real"] + 1j * arrays["imag"]) * scale,
+        None if std is None else std * scale,
+        arrays.get("coherence"),
+        given,
+        label,
+        locate,
+        0,
+        {"format": "json"},
+    )
+
+
+def spectrum_to_csv(spectrum: Spectrum) -> str:
+    """Return the canonical CSV text of a spectrum (see `write_spectrum_csv`)."""
+    columns = [spectrum.freq_hz, spectrum.values.real, spectrum.values.imag]
+    header = ["frequency_hz", "real", "imag"]
+    for key in ("std", "coherence"):
+        arr = getattr(spectrum, key)
+        if arr is not None:
+            columns.append(arr)
+            header.append(key)
+    lines = [f"# quantity: {spectrum.quantity}; unit: {spectrum.unit}", ",".join(header)]
+    lines.extend(",".join(f"{x:.17g}" for x in row) for row in np.column_stack(columns))
+    return "\n".join(lines) + "\n"
+
+
+def write_spectrum_csv(spectrum: Spectrum, target) -> None:
+    """Write a spectrum as canonical CSV: ``frequency_hz,real,imag[,std][,coherence]``.
+
+    A first comment line records quantity and unit; numbers are written with 17 significant
+    digits, so that reading the file back is lossless.
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+        The spectrum, in SI units.
+    target : str, Path or text buffer
+        File path, or an object with a ``write(str)`` method.
+    """
+    text = spectrum_to_csv(spectrum)
+    if hasattr(target, "write"):
+        target.write(text)
+    else:
+        Path(target).write_text(text, encoding="utf-8", newline="\n")

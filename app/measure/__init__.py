@@ -1,0 +1,26 @@
+"""Time histories to spectra: H1/H2, coherence, constant bandwidth, mass cancellation, groups."""
+
+from .frf import (
+    KINDS,
+    CrossSpectra,
+    FrfResult,
+    cross_spectra,
+    effective_averages,
+    low_coherence_bands,
+    measure_spectrum,
+    weighted_rms,
+)
+from .group import GroupSummary, median_spectrum
+
+__all__ = [
+    "KINDS",
+    "CrossSpectra",
+    "FrfResult",
+    "GroupSummary",
+    "cross_spectra",
+    "effective_averages",
+    "low_coherence_bands",
+    "measure_spectrum",
+    "median_spectrum",
+    "weighted_rms",
+]
