@@ -49,7 +49,7 @@ class Table:
     lines : ndarray
         1-based line number of every data row.
     comments : list of tuple
-        ``(line, text)`` of every ``#`` comment line, text without the ``#``.
+        ``(line number, line)`` of every ``#`` comment line, as written.
     delimiter : str
         The delimiter found.
     """
@@ -143,7 +143,7 @@ def split_name(cell: str) -> tuple[str, str]:
     return name, unit.strip()
 
 
-def parse_table(text: str, label: str, expected: str) -> Table:
+def parse_table(text: str, label: str, expected: str, check_header=None) -> Table:
     """Parse a delimited text table with a header row; refuse it naming line and column.
 
     Parameters
@@ -154,6 +154,9 @@ def parse_table(text: str, label: str, expected: str) -> Table:
         File name for messages.
     expected : str
         What the header should name, for the missing-header message.
+    check_header : callable, optional
+        ``check_header(header_line, names, units, raw_names)``, called before any data row is
+        parsed, so that header problems are reported first.
     """
     raw_lines = text.splitlines()
     comments: list[tuple[int, str]] = []
@@ -163,7 +166,7 @@ def parse_table(text: str, label: str, expected: str) -> Table:
         if not stripped:
             continue
         if stripped.startswith("#"):
-            comments.append((number, stripped[1:].strip()))
+            comments.append((number, line))
         else:
             rows.append((number, line))
     if not rows:
@@ -199,6 +202,8 @@ def parse_table(text: str, label: str, expected: str) -> Table:
                 f"empty column name: expected {expected}", label, header_line, j
             )
     names, units = zip(*(split_name(c) for c in cells), strict=True)
+    if check_header is not None:
+        check_header(header_line, list(names), list(units), [c.strip() for c in cells])
     ncol = len(cells)
     data = np.empty((len(rows) - 1, ncol))
     lines = np.empty(len(rows) - 1, dtype=int)

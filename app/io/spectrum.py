@@ -136,24 +136,14 @@ def _unit_scale(unit: str, table: dict, label: str, line: int, column: int, what
     )
 
 
-def _from_csv(text: str, quantity: str, label: str) -> Spectrum:
-    table = parse_table(text, label, _EXPECTED)
-    hl = table.header_line
-    for line, comment in table.comments:
-        match = re.match(r"quantity\s*:\s*([A-Za-z_]+)", comment)
-        if match and match.group(1) != quantity:
-            raise SpectrumFormatError(
-                f"the file declares quantity {match.group(1)!r}: expected {quantity!r}",
-                label,
-                line,
-                comment.index(match.group(1)) + 2,
-            )
+def _csv_layout(hl, names, units, raw_names, quantity, label):
+    """Map header cells to canonical columns and unit scales; refuse bad headers."""
     columns: dict[str, int] = {}
-    for j, alias in enumerate(table.names):
+    for j, alias in enumerate(names):
         key = _CANONICAL.get(alias)
         if key is None:
             raise SpectrumFormatError(
-                f"unknown column {table.raw_names[j]!r}: expected frequency_hz, real, imag, "
+                f"unknown column {raw_names[j]!r}: expected frequency_hz, real, imag, "
                 "magnitude, phase_deg, phase_rad, std or coherence (or an alias: frequency, "
                 "freq, f, hz, re, im, mag, abs, phase, sd, coh)",
                 label,
@@ -162,14 +152,14 @@ def _from_csv(text: str, quantity: str, label: str) -> Spectrum:
             )
         if key in columns:
             raise SpectrumFormatError(
-                f"column {table.raw_names[j]!r} repeats column {columns[key] + 1} "
-                f"({table.raw_names[columns[key]]!r}): expected each column once",
+                f"column {raw_names[j]!r} repeats column {columns[key] + 1} "
+                f"({raw_names[columns[key]]!r}): expected each column once",
                 label,
                 hl,
                 j + 1,
             )
         columns[key] = j
-    ncol = len(table.names) + 1
+    ncol = len(names) + 1
     if "frequency" not in columns:
         raise SpectrumFormatError(
             f"missing column frequency_hz: expected {_EXPECTED}", label, hl, ncol
@@ -195,10 +185,10 @@ def _from_csv(text: str, quantity: str, label: str) -> Spectrum:
             )
     scales = {}
     for key, j in columns.items():
-        unit = table.units[j]
-        raw = table.raw_names[j]
+        unit = units[j]
+        raw = raw_names[j]
         if key == "frequency":
-            if table.names[j] == "frequency_hz" and unit.lower() not in ("", "hz"):
+            if names[j] == "frequency_hz" and unit.lower() not in ("", "hz"):
                 raise SpectrumFormatError(
                     f"column {raw!r} names Hz but gives unit {unit!r}: expected Hz",
                     label,
@@ -207,7 +197,7 @@ def _from_csv(text: str, quantity: str, label: str) -> Spectrum:
                 )
             scales[key] = _unit_scale(unit, _FREQ_UNITS, label, hl, j + 1, raw)
         elif key == "phase":
-            implied = {"phase_deg": "deg", "phase_rad": "rad"}.get(table.names[j])
+            implied = {"phase_deg": "deg", "phase_rad": "rad"}.get(names[j])
             given = _PHASE_UNITS.get(unit.lower()) if unit else None
             if unit and given is None:
                 raise SpectrumFormatError(
@@ -235,6 +225,26 @@ def _from_csv(text: str, quantity: str, label: str) -> Spectrum:
             scales[key] = 1.0
         else:
             scales[key] = _unit_scale(unit, _VALUE_UNITS[quantity], label, hl, j + 1, raw)
+    return columns, pair, scales
+
+
+def _from_csv(text: str, quantity: str, label: str) -> Spectrum:
+    layouts = []  # filled by the header check, before any data row is parsed
+
+    def check(hl, names, units, raw_names):
+        layouts.append(_csv_layout(hl, names, units, raw_names, quantity, label))
+
+    table = parse_table(text, label, _EXPECTED, check)
+    columns, pair, scales = layouts[0]
+    for line, comment in table.comments:
+        match = re.search(r"#\s*quantity\s*:\s*([A-Za-z_]+)", comment)
+        if match and match.group(1) != quantity:
+            raise SpectrumFormatError(
+                f"the file declares quantity {match.group(1)!r}: expected {quantity!r}",
+                label,
+                line,
+                match.start(1) + 1,
+            )
     data = table.data
     locate = {key: (table.lines, j + 1) for key, j in columns.items()}
     get = {key: data[:, j] * scales[key] for key, j in columns.items()}
@@ -270,13 +280,6 @@ def _check_nonnegative(values, where, label, what, upper=None) -> None:
 def _finish(freq, values, std, coherence, quantity, label, locate, end_line, meta) -> Spectrum:
     """Check frequencies, counts and ranges, sort, and build the spectrum."""
     lines, fcol = locate["frequency"]
-    if freq.size < MIN_ROWS:
-        raise SpectrumFormatError(
-            f"only {freq.size} data rows: expected at least {MIN_ROWS} frequencies",
-            label,
-            int(lines[-1]) + 1 if freq.size else end_line + 1,
-            1,
-        )
     bad = np.flatnonzero(freq <= 0)
     if bad.size:
         i = int(bad[0])
@@ -287,6 +290,13 @@ def _finish(freq, values, std, coherence, quantity, label, locate, end_line, met
         _check_nonnegative(std, locate["std"], label, "std")
     if coherence is not None:
         _check_nonnegative(coherence, locate["coherence"], label, "coherence", upper=1.0)
+    if freq.size < MIN_ROWS:
+        raise SpectrumFormatError(
+            f"only {freq.size} data rows: expected at least {MIN_ROWS} frequencies",
+            label,
+            int(lines[-1]) + 1 if freq.size else end_line + 1,
+            1,
+        )
     warnings = []
     order = np.argsort(freq, kind="stable")
     if np.any(np.diff(freq) < 0):
@@ -339,13 +349,11 @@ def _from_mat(vars_: dict, quantity: str, label: str) -> Spectrum:
     elif find("magnitude") and find("phase"):
         keys["magnitude"], keys["phase"] = find("magnitude"), find("phase")
     else:
-        complex_keys = [
-            k for k, v in vars_.items() if np.iscomplexobj(v) and np.size(v) == n and k != fkey
-        ]
+        complex_keys = [k for k, v in vars_.items() if np.iscomplexobj(v) and k != fkey]
         preferred = [k for k in (quantity, "values", "value", "h", "frf") if k in complex_keys]
         if not complex_keys:
             raise SpectrumFormatError(
-                f"no complex vector of {n} values among {sorted(vars_)}: expected one, or "
+                f"no complex vector among {sorted(vars_)}: expected one, or "
                 "real/imag or magnitude/phase_deg vectors",
                 label,
                 column="values",

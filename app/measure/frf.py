@@ -193,7 +193,7 @@ def cross_spectra(
     keep = (f >= lo - 1e-9 * df) & (f <= hi + 1e-9 * df) & (f > 0)
     if not np.any(keep):
         raise ValueError(f"no analysis bin (spacing {df:g} Hz) lies in {lo:g}-{hi:g} Hz")
-    dead = keep & ((gxx <= 0) | (gyy <= 0))
+    dead = keep & ((gxx <= 1e-15 * gxx.max()) | (gyy <= 1e-15 * gyy.max()))
     if np.any(dead):
         raise ValueError(
             f"a channel has no power at {f[dead][0]:g} Hz: narrow the band (f_min/f_max) to "
