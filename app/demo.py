@@ -235,10 +235,9 @@ def generate(out_dir) -> dict[str, Path]:
         written["dynamic_stiffness"],
     )
 
-    def hand_am(f):
-        return apparent_mass(model, f, TRUTH)
-
-    rec = _recording(np.random.default_rng([SEED, 4]), _RECORD_S, hand_am)
+    rec = _recording(
+        np.random.default_rng([SEED, 4]), _RECORD_S, lambda f: apparent_mass(model, f, TRUTH)
+    )
     written["recording"] = out / _RECORDINGS["apparent_mass"]
     write_time_history_csv(rec, written["recording"])
     empty = _recording(np.random.default_rng([SEED, 5]), _EMPTY_RIG_S, np.zeros_like)

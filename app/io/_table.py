@@ -12,6 +12,18 @@ import scipy.io
 
 from .errors import SpectrumFormatError
 
+__all__ = [
+    "MAT_MAGIC",
+    "Source",
+    "Table",
+    "decode",
+    "is_mat",
+    "load_mat",
+    "load_source",
+    "mat_vector",
+    "parse_table",
+    "split_name",
+]
 #: Leading bytes of a MATLAB level-5 (v4-v7.2) MAT file.
 MAT_MAGIC = b"MATLAB 5.0"
 
@@ -205,22 +217,22 @@ def parse_table(text: str, label: str, expected: str, check_header=None) -> Tabl
     if check_header is not None:
         check_header(header_line, list(names), list(units), [c.strip() for c in cells])
     ncol = len(cells)
-    data = np.empty((len(rows) - 1, ncol))
-    lines = np.empty(len(rows) - 1, dtype=int)
-    for i, (number, line) in enumerate(rows[1:]):
-        parts = line.split(delimiter)
-        if len(parts) != ncol:
-            column = min(len(parts), ncol) + 1
-            raise SpectrumFormatError(
-                f"{len(parts)} cells where the header has {ncol}: expected {ncol} cells "
-                f"separated by {_DELIMITERS[delimiter]}s",
-                label,
-                number,
-                column,
-            )
-        for j, part in enumerate(parts):
-            data[i, j] = _number(part.strip(), decimal_comma, label, number, j + 1, cells[j])
-        lines[i] = number
+    lines = np.array([number for number, _ in rows[1:]], dtype=int)
+    data = _fast_numbers([line for _, line in rows[1:]], delimiter, decimal_comma, ncol)
+    if data is None:  # something is wrong: find the first bad cell, row by row
+        data = np.empty((len(rows) - 1, ncol))
+        for i, (number, line) in enumerate(rows[1:]):
+            parts = line.split(delimiter)
+            if len(parts) != ncol:
+                raise SpectrumFormatError(
+                    f"{len(parts)} cells where the header has {ncol}: expected {ncol} cells "
+                    f"separated by {_DELIMITERS[delimiter]}s",
+                    label,
+                    number,
+                    min(len(parts), ncol) + 1,
+                )
+            for j, part in enumerate(parts):
+                data[i, j] = _number(part.strip(), decimal_comma, label, number, j + 1, cells[j])
     return Table(
         header_line,
         list(names),
@@ -233,6 +245,29 @@ def parse_table(text: str, label: str, expected: str, check_header=None) -> Tabl
     )
 
 
+def _fast_numbers(lines: list[str], delimiter: str, decimal_comma: bool, ncol: int):
+    """Return the cells of well-formed rows as an array (numpy's parser), or None.
+
+    None means some row is not plain finite numbers in `ncol` cells; the caller then parses row
+    by row to name the first bad cell. Underscores (which Python's float accepts) and anything
+    non-finite send the table to the slow path.
+    """
+    if not lines:
+        return np.empty((0, ncol))
+    block = "\n".join(lines)
+    if "_" in block:
+        return None
+    if decimal_comma:
+        block = block.replace(",", ".")
+    try:
+        data = np.loadtxt(io.StringIO(block), delimiter=delimiter, ndmin=2, comments=None)
+    except ValueError:
+        return None
+    if data.shape != (len(lines), ncol) or not np.all(np.isfinite(data)):
+        return None
+    return data
+
+
 def _is_number(cell: str, decimal_comma: bool) -> bool:
     if decimal_comma:
         cell = cell.replace(",", ".")
@@ -241,9 +276,17 @@ def _is_number(cell: str, decimal_comma: bool) -> bool:
 
 def _number(cell: str, decimal_comma: bool, label: str, line: int, column: int, header: str):
     text = cell.replace(",", ".") if decimal_comma else cell
-    if _NUMBER.fullmatch(text):
-        return float(text)
     column_name = header.strip()
+    if _NUMBER.fullmatch(text):
+        value = float(text)
+        if np.isfinite(value):
+            return value
+        raise SpectrumFormatError(
+            f"{cell!r} in column {column_name!r} overflows: expected a finite number",
+            label,
+            line,
+            column,
+        )
     if _NONFINITE.fullmatch(text):
         raise SpectrumFormatError(
             f"{cell!r} in column {column_name!r}: expected a finite number (NaN and infinity "

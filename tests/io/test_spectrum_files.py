@@ -52,6 +52,7 @@ MALFORMED = [
     ("underscore-number", (HEADER + "1_0,0.1,-0.2\n").encode(), 2, 1, "not a number"),
     ("decimal-comma-with-commas", b"f,re,im\n10,0,1,0\n", 2, 4, "4 cells"),
     ("nan", (HEADER + "10,0.1,-0.2\n20,0.1,-0.2\n30,0.1,NaN\n").encode(), 4, 3, "NaN"),
+    ("overflow", (HEADER + "10,0.1,-0.2\n20,1e999,-0.2\n").encode(), 3, 2, "overflows"),
     ("infinite-frequency", (HEADER + "inf,0.1,-0.2\n").encode(), 2, 1, "finite number"),
     ("too-few-cells", (HEADER + "10,0.1,-0.2\n20,0.1\n").encode(), 3, 3, "2 cells"),
     ("too-many-cells", (HEADER + "10,0.1,-0.2,7\n").encode(), 2, 4, "4 cells"),
