@@ -88,7 +88,7 @@ ARM_PARAMETERS = ParameterTable(
 
 ZENER_PARAMETERS = ParameterTable(
     [
-        Parameter("kz", "N/m", 500.0, (0.0, 1e6), "Zener relaxing stiffness", "stiffness"),
+        Parameter("kz", "N/m", 1700.0, (0.0, 1e6), "Zener relaxing stiffness", "stiffness"),
         Parameter("fz_hz", "Hz", 150.0, (1.0, 1e4), "Zener relaxation frequency", "other"),
     ]
 )
@@ -100,7 +100,7 @@ TRUTH: dict[str, float] = {
     "k1": 4000.0,
     "c1": 21.0,
     **ARM_PARAMETERS.defaults(),
-    "k4": 3600.0,
+    "k4": 12000.0,
     "c4": 12.0,
     **ZENER_PARAMETERS.defaults(),
 }

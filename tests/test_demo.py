@@ -150,6 +150,47 @@ def test_demo_tells_the_papers_story(demo):
     # predicted TR: similar below about 60 Hz, overestimated above
     ratio = np.abs(transmissibility(model, tr.freq_hz, params)) / tr.magnitude
     g = tr.freq_hz
-    assert np.all(np.abs(ratio[(g >= 20) & (g <= 50)] - 1) < 0.15)
+    assert np.all(np.abs(ratio[(g >= 20) & (g <= 56)] - 1) < 0.10)
+    assert np.mean(ratio[(g >= 20) & (g <= 56)]) < 1.06
     assert np.all(ratio[(g >= 70) & (g <= 1500)] > 1.03)
-    assert np.mean(ratio[(g >= 70) & (g <= 1500)]) > 1.12
+    assert np.mean(ratio[(g >= 100) & (g <= 1500)]) > 1.15
+
+
+def test_an_arm_behind_the_palm_is_what_the_paper_model_misses(demo):
+    """A one-segment arm added to the paper's hand and refitted explains the apparent mass."""
+    from app.physics import paper_hand, spring_damper
+
+    am = demo["apparent_mass"].band(20, 200)
+    base = paper_model().resolve()
+    hand_names = ["k1", "c1", "kr3", "cr3", "m_ts"]
+
+    def response(x, with_arm):
+        p = dict(base, **dict(zip(hand_names, np.exp(x[:5]), strict=True)))
+        hand = paper_hand(p)
+        if with_arm:
+            m_fa, k_pf, c_pf, k_fg, c_fg = np.exp(x[5:])
+            hand = hand.with_changes(
+                dofs=("fa",),
+                mass={("fa", "fa"): m_fa},
+                elements=(
+                    spring_damper("pf", ("z1", "fa"), k_pf, c_pf),
+                    spring_damper("fg", ("fa",), k_fg, c_fg),
+                ),
+                remove=("k2/c2",),
+            )
+        return hand.response(am.freq_hz, motion=False).apparent_mass
+
+    def rms_error(with_arm):
+        arm = [1.0, 1e4, 30.0, 500.0, 100.0]  # m_fa, k_pf, c_pf, k_fg, c_fg
+        x0 = np.log([base[n] for n in hand_names] + arm * with_arm)
+
+        def residual(x):
+            r = response(x, with_arm) / am.values - 1
+            return np.concatenate([r.real, r.imag])
+
+        fit = least_squares(residual, x0)
+        return np.sqrt(np.mean(np.abs(response(fit.x, with_arm) / am.values - 1) ** 2))
+
+    paper, arm = rms_error(False), rms_error(True)
+    assert paper > 0.08
+    assert arm < paper / 2
