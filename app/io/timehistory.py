@@ -46,7 +46,8 @@ class TimeHistory:
     fs_hz : float
         Sampling rate [Hz].
     channels : dict
-        Channel name (lower case) -> samples, 1-D arrays of equal length [channel unit].
+        Channel name -> samples, 1-D arrays of equal length [channel unit]; names are stored
+        in lower case.
     units : dict
         Channel name -> unit as written in the file (``""`` when not given).
     time_s : ndarray or None
@@ -73,8 +74,12 @@ class TimeHistory:
         for key, value in self.channels.items():
             arr = np.asarray(value, dtype=float).reshape(-1)
             arr.setflags(write=False)
-            chans[key] = arr
+            chans[key.strip().lower()] = arr
+        if len(chans) != len(self.channels):
+            raise ValueError(f"channel names differ only in case: {sorted(self.channels)}")
+        units = {k.strip().lower(): v for k, v in self.units.items()}
         object.__setattr__(self, "channels", chans)
+        object.__setattr__(self, "units", {k: units.get(k, "") for k in chans})
         object.__setattr__(self, "fs_hz", float(self.fs_hz))
 
     @property

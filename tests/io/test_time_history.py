@@ -86,3 +86,15 @@ def test_write_read_round_trip():
     back = read_time_history(buffer.getvalue().encode())
     assert back.fs_hz == 2000.0 and back.units == {"a": "m/s^2", "b": ""}
     np.testing.assert_array_equal(back.channel("a"), x[0])
+
+
+def test_channel_names_are_case_insensitive_and_checked():
+    th = TimeHistory(100.0, {"Accel": np.zeros(70)}, {"Accel": "g"})
+    assert list(th.channels) == ["accel"] and th.units == {"accel": "g"}
+    assert th.channel("ACCEL").size == 70
+    with pytest.raises(ValueError, match="differ only in case"):
+        TimeHistory(100.0, {"a": np.zeros(70), "A": np.zeros(70)})
+    with pytest.raises(ValueError, match="differ in length"):
+        TimeHistory(100.0, {"a": np.zeros(70), "b": np.zeros(71)})
+    with pytest.raises(ValueError, match="positive sampling rate"):
+        TimeHistory(0.0, {"a": np.zeros(70)})
