@@ -4,7 +4,7 @@ Constant-bandwidth analysis (Welch): segments of ``fs / resolution`` samples, Ha
 overlap, mean removed per segment; auto and cross spectra from `scipy.signal.welch` and
 `scipy.signal.csd` (``G_xy = E[conj(X) Y]``, so ``H1 = G_xy / G_xx`` in the ``e^{+i omega t}``
 convention of the physics core). ``H2 = G_yy / G_yx``; ordinary coherence
-``gamma^2 = |G_xy|^2 / (G_xx G_yy)``. Noise on the output only biases nothing in H1; noise on the
+``gamma^2 = |G_xy|^2 / (G_xx G_yy)``. Noise on the output does not bias H1, noise on the
 input biases H1 low and H2 high, so that with noise on both ``|H1| <= |H| <= |H2|``.
 
 Random error (Bendat & Piersol, *Random Data*, 4th ed., eq. 9.90): the normalised standard
