@@ -4,8 +4,9 @@ Constant-bandwidth analysis (Welch): segments of ``fs / resolution`` samples, Ha
 overlap, mean removed per segment; auto and cross spectra from `scipy.signal.welch` and
 `scipy.signal.csd` (``G_xy = E[conj(X) Y]``, so ``H1 = G_xy / G_xx`` in the ``e^{+i omega t}``
 convention of the physics core). ``H2 = G_yy / G_yx``; ordinary coherence
-``gamma^2 = |G_xy|^2 / (G_xx G_yy)``. Noise on the output does not bias H1, noise on the
-input biases H1 low and H2 high, so that with noise on both ``|H1| <= |H| <= |H2|``.
+``gamma^2 = |G_xy|^2 / (G_xx G_yy)``. Noise on the input biases H1 low and leaves H2 unbiased;
+noise on the output biases H2 high and leaves H1 unbiased: with noise on both,
+``|H1| <= |H| <= |H2|``.
 
 Random error (Bendat & Piersol, *Random Data*, 4th ed., eq. 9.90): the normalised standard
 deviation of ``|H|`` and the standard deviation of the phase [rad] are both
