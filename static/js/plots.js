@@ -1,0 +1,155 @@
+// Plotly figures: magnitude (top) and phase (bottom) against a log frequency axis, one per quantity.
+
+/* global Plotly */
+
+export const QUANTITIES = ["transmissibility", "apparent_mass", "dynamic_stiffness"];
+
+export const LABELS = {
+  transmissibility: { title: "transmissibility", symbol: "|TR|", unit: "1", logY: false },
+  apparent_mass: { title: "apparent mass", symbol: "|M<sub>ap</sub>| [kg]", unit: "kg", logY: true },
+  dynamic_stiffness: { title: "dynamic stiffness", symbol: "|K<sub>g</sub>| [N/m]", unit: "N/m", logY: true },
+};
+
+const STYLE = {
+  model: { name: "model", color: "#1f5fbf", dash: "solid", width: 2.5 },
+  measured: { name: "measured", color: "#444444", dash: "solid", width: 1.5, markers: true },
+  impedance: { name: "impedance model", color: "#d9730d", dash: "dash", width: 2 },
+  before: { name: "diagnosis: base model", color: "#8a8a8a", dash: "dot", width: 2 },
+  after: { name: "diagnosis: improved model", color: "#2a9d55", dash: "dashdot", width: 2.5 },
+};
+
+const BAND_COLOURS = {
+  magnitude_under: "rgba(214, 69, 65, 0.14)",
+  magnitude_over: "rgba(214, 69, 65, 0.14)",
+  phase: "rgba(120, 80, 200, 0.14)",
+};
+
+const KIND_SHORT = { magnitude_under: "model low", magnitude_over: "model high", phase: "phase" };
+
+export const PLOT_CONFIG = {
+  responsive: true,
+  displaylogo: false,
+  modeBarButtonsToRemove: ["select2d", "lasso2d", "sendDataToCloud"],
+  toImageButtonOptions: { format: "png", width: 1100, height: 650, scale: 1 },
+};
+
+/** Magnitude and phase traces of one complex series ({real, imag, magnitude, phase_deg}). */
+function seriesTraces(key, freq, series) {
+  const s = STYLE[key];
+  const mode = s.markers ? "lines+markers" : "lines";
+  const common = {
+    type: "scatter",
+    mode,
+    x: freq,
+    legendgroup: key,
+    line: { color: s.color, dash: s.dash, width: s.width },
+    marker: s.markers ? { size: 3, color: s.color } : undefined,
+    hovertemplate: `${s.name}<br>%{x:.4g} Hz: %{y:.4g}<extra></extra>`,
+  };
+  return [
+    { ...common, uid: `${key}-mag`, name: s.name, y: series.magnitude, xaxis: "x", yaxis: "y" },
+    {
+      ...common,
+      uid: `${key}-phase`,
+      name: `${s.name} (phase)`,
+      y: series.phase_deg,
+      xaxis: "x2",
+      yaxis: "y2",
+      showlegend: false,
+    },
+  ];
+}
+
+function layout(quantity, bands) {
+  const label = LABELS[quantity];
+  const shapes = [];
+  const annotations = [];
+  for (const band of bands) {
+    const fill = BAND_COLOURS[band.kind] || BAND_COLOURS.magnitude_under;
+    for (const yref of ["y domain", "y2 domain"]) {
+      shapes.push({
+        type: "rect",
+        xref: "x",
+        yref,
+        x0: band.f_low_hz,
+        x1: band.f_high_hz,
+        y0: 0,
+        y1: 1,
+        fillcolor: fill,
+        line: { width: 0 },
+        layer: "below",
+      });
+    }
+    annotations.push({
+      xref: "x",
+      yref: "y domain",
+      x: Math.log10(Math.sqrt(band.f_low_hz * band.f_high_hz)),
+      y: 1,
+      yanchor: "top",
+      showarrow: false,
+      text: `mismatch: ${KIND_SHORT[band.kind] || band.kind}`,
+      font: { size: 11, color: "#a0302c" },
+    });
+  }
+  return {
+    margin: { l: 64, r: 12, t: 8, b: 44 },
+    height: 380,
+    showlegend: true,
+    legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom", font: { size: 11 } },
+    xaxis: { type: "log", anchor: "y", matches: "x2", showticklabels: false, showgrid: true },
+    yaxis: {
+      domain: [0.4, 1],
+      type: label.logY ? "log" : "linear",
+      title: { text: label.symbol, standoff: 4 },
+      rangemode: label.logY ? undefined : "tozero",
+      exponentformat: "power",
+    },
+    xaxis2: { type: "log", anchor: "y2", title: { text: "frequency [Hz]", standoff: 2 } },
+    yaxis2: { domain: [0, 0.32], title: { text: "phase [deg]", standoff: 4 } },
+    shapes,
+    annotations,
+    uirevision: quantity,
+    font: { family: "system-ui, sans-serif", size: 12 },
+    paper_bgcolor: "rgba(0,0,0,0)",
+    plot_bgcolor: "#ffffff",
+  };
+}
+
+/**
+ * The figure of one quantity from the latest prediction and (optionally) a diagnosis result.
+ * `prediction` is the POST /api/predict response; `diagnosis` the job result or null.
+ */
+export function figure(quantity, prediction, diagnosis) {
+  const data = [];
+  const measured = prediction.measured && prediction.measured[quantity];
+  if (measured) data.push(...seriesTraces("measured", measured.frequency_hz, measured));
+  if (quantity === "transmissibility" && prediction.impedance_transmissibility) {
+    const imp = prediction.impedance_transmissibility;
+    data.push(...seriesTraces("impedance", imp.frequency_hz, imp));
+  }
+  const curves = diagnosis && diagnosis.curves && diagnosis.curves[quantity];
+  if (curves) {
+    if (curves.base) data.push(...seriesTraces("before", curves.frequency_hz, curves.base));
+    if (curves.improved) data.push(...seriesTraces("after", curves.frequency_hz, curves.improved));
+  }
+  data.push(...seriesTraces("model", prediction.frequency_hz, prediction.model[quantity]));
+  const bands = ((diagnosis && diagnosis.mismatches) || []).filter((m) => m.quantity === quantity);
+  return { data, layout: layout(quantity, bands) };
+}
+
+/** Draw (or update in place) the figure of `quantity` into its div `plot-<quantity>`. */
+export function draw(quantity, prediction, diagnosis) {
+  const { data, layout: lay } = figure(quantity, prediction, diagnosis);
+  return Plotly.react(`plot-${quantity}`, data, lay, PLOT_CONFIG);
+}
+
+/** Download the figure of `quantity` as a PNG (rendered in the browser, nothing leaves it). */
+export function downloadPng(divId) {
+  const name = divId.replace(/^plot-/, "");
+  return Plotly.downloadImage(divId, {
+    format: "png",
+    width: 1100,
+    height: 650,
+    filename: `glovelab-${name}`,
+  });
+}
