@@ -1,23 +1,159 @@
-"""Application factory (minimal page until the web issue fills it)."""
+"""The application factory: settings, storage, routers, error handling, logs and static files."""
 
-from fastapi import FastAPI
-from fastapi.responses import HTMLResponse
+from __future__ import annotations
 
-from app import __version__
+import importlib
+import json
+import logging
+import os
+import pkgutil
+import time
+from contextlib import asynccontextmanager
 
-__all__ = ["create_app"]
+from fastapi import Depends, FastAPI, Request
+from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
+
+from app import __version__, resources
+from app.io import SpectrumFormatError
+from app.store import Store
+
+from . import routes
+from .datasets import seed_demo
+from .deps import SpectrumCache, authorize
+from .jobs import JobRunner
+from .settings import Settings, get_settings
+
+__all__ = ["PREPARED_ENV", "create_app", "prepare"]
+
+#: Set by ``glovelab serve`` once it has prepared the database for its worker processes.
+PREPARED_ENV = "GLOVELAB_PREPARED"
+_ACCESS = logging.getLogger("glovelab.access")
+_LOG = logging.getLogger("glovelab")
 
 
-def create_app() -> FastAPI:
-    """Return the FastAPI application."""
-    app = FastAPI(title="GloveLab", version=__version__)
+def prepare(store: Store, settings: Settings, recover: bool = True) -> None:
+    """Migrate the schema, fail jobs a previous run left unfinished, seed the demo data."""
+    applied = store.migrate()
+    if applied:
+        _LOG.info("database migrated to schema version %d", applied[-1])
+    if recover:
+        failed = store.fail_unfinished("the server restarted before the job finished")
+        if failed:
+            _LOG.warning("marked %d unfinished job(s) from a previous run failed", failed)
+    if settings.load_demo:
+        seed_demo(store)
 
-    @app.get("/api/health")
-    def health() -> dict:
-        return {"status": "ok", "version": __version__}
 
-    @app.get("/", response_class=HTMLResponse)
-    def index() -> str:
-        return "<!doctype html><title>GloveLab</title><h1>GloveLab</h1>"
+def _settings_of(app: FastAPI) -> Settings:
+    return app.dependency_overrides.get(get_settings, get_settings)()
 
+
+@asynccontextmanager
+async def _lifespan(app: FastAPI):
+    settings = _settings_of(app)
+    store = Store(settings.resolved_database_url())
+    prepare(store, settings, recover=os.environ.get(PREPARED_ENV) is None)
+    app.state.store = store
+    app.state.spectra = SpectrumCache()
+    app.state.jobs = JobRunner(store, settings.job_workers)
+    try:
+        yield
+    finally:
+        app.state.jobs.shutdown(settings.shutdown_grace_s)
+        store.close()
+
+
+class _RequestLog:
+    """ASGI middleware: one JSON log line per request, Server-Timing, upload size limit."""
+
+    def __init__(self, app, max_bytes: int):
+        self.app, self.max_bytes = app, max_bytes
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        start = time.perf_counter()
+        status = {"code": 500}
+
+        async def send_timed(message):
+            if message["type"] == "http.response.start":
+                status["code"] = message["status"]
+                ms = (time.perf_counter() - start) * 1e3
+                headers = [*message.get("headers", []), (b"server-timing", f"app;dur={ms:.3f}".encode())]
+                message = {**message, "headers": headers}
+            await send(message)
+
+        try:
+            length = dict(scope["headers"]).get(b"content-length", b"0")
+            if length.isdigit() and int(length) > self.max_bytes:
+                limit_mb = self.max_bytes / 2**20
+                response = JSONResponse(
+                    {"detail": f"request body of {int(length)} bytes exceeds the upload limit of "
+                     f"{self.max_bytes} bytes ({limit_mb:.3g} MB, GLOVELAB_MAX_UPLOAD_BYTES)"},
+                    status_code=413,
+                )
+                await response(scope, receive, send_timed)
+            else:
+                await self.app(scope, receive, send_timed)
+        finally:
+            record = {
+                "method": scope["method"],
+                "path": scope["path"],
+                "status": status["code"],
+                "duration_ms": round((time.perf_counter() - start) * 1e3, 3),
+            }
+            _ACCESS.info(json.dumps(record))
+
+
+def _format_error(request: Request, exc: SpectrumFormatError) -> JSONResponse:
+    body = {"detail": str(exc), "file": exc.file or None, "line": exc.line, "column": exc.column}
+    return JSONResponse(body, status_code=422)
+
+
+def _value_error(request: Request, exc: ValueError) -> JSONResponse:
+    return JSONResponse({"detail": str(exc)}, status_code=422)
+
+
+def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+    _LOG.exception("unexpected error on %s %s", request.method, request.url.path)
+    return JSONResponse({"detail": f"internal error: {type(exc).__name__}"}, status_code=500)
+
+
+def _include_routers(app: FastAPI) -> None:
+    for info in sorted(pkgutil.iter_modules(routes.__path__), key=lambda m: m.name):
+        if not info.name.startswith("_"):
+            module = importlib.import_module(f"{routes.__name__}.{info.name}")
+            app.include_router(module.router)
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """Return the GloveLab application.
+
+    Parameters
+    ----------
+    settings : Settings, optional
+        Use these instead of the environment's (sets the `get_settings` override).
+    """
+    config = settings or get_settings()
+    app = FastAPI(
+        title="GloveLab",
+        version=__version__,
+        description="Predict, calibrate and diagnose the vibration transmissibility of "
+        "anti-vibration glove materials (REST API for lab scripts).",
+        lifespan=_lifespan,
+        dependencies=[Depends(authorize)],
+        max_body_size=config.max_upload_bytes + 64 * 1024,
+        responses={422: {"description": "Invalid input (names the field, file, line, column)"}},
+    )
+    if settings is not None:
+        app.dependency_overrides[get_settings] = lambda: settings
+    app.add_exception_handler(SpectrumFormatError, _format_error)
+    app.add_exception_handler(ValueError, _value_error)
+    app.add_exception_handler(Exception, _unexpected)
+    _include_routers(app)
+    app.mount("/static", StaticFiles(directory=resources.static_dir()), name="static")
+    app.add_middleware(_RequestLog, max_bytes=config.max_upload_bytes + 64 * 1024)
     return app
+

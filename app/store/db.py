@@ -1,0 +1,405 @@
+"""The database: tables, versioned migrations and transactional reads and writes."""
+
+from __future__ import annotations
+
+import io
+import uuid
+from collections.abc import Callable, Iterable
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+import sqlalchemy as sa
+from sqlalchemy.engine import Connection, Engine
+
+from app.physics import Spectrum
+
+from .records import DatasetRecord, JobRecord, ProjectRecord
+
+__all__ = ["SCHEMA_VERSION", "Store", "sqlite_url"]
+
+_META = sa.MetaData()
+
+_SCHEMA = sa.Table(
+    "schema_version",
+    _META,
+    sa.Column("version", sa.Integer, primary_key=True),
+    sa.Column("applied", sa.DateTime(timezone=True), nullable=False),
+)
+_DATASETS = sa.Table(
+    "datasets",
+    _META,
+    sa.Column("id", sa.String(32), primary_key=True),
+    sa.Column("name", sa.String(300), nullable=False),
+    sa.Column("quantity", sa.String(40), nullable=False, index=True),
+    sa.Column("unit", sa.String(20), nullable=False),
+    sa.Column("subject", sa.String(300)),
+    sa.Column("kind", sa.String(20), nullable=False),
+    sa.Column("n_points", sa.Integer, nullable=False),
+    sa.Column("f_min_hz", sa.Float, nullable=False),
+    sa.Column("f_max_hz", sa.Float, nullable=False),
+    sa.Column("created", sa.DateTime(timezone=True), nullable=False),
+    sa.Column("warnings", sa.JSON, nullable=False),
+    sa.Column("demo_key", sa.String(60), unique=True),
+    sa.Column("filename", sa.String(300)),
+    sa.Column("original", sa.LargeBinary, nullable=False),
+    sa.Column("arrays", sa.LargeBinary, nullable=False),
+)
+_JOBS = sa.Table(
+    "jobs",
+    _META,
+    sa.Column("id", sa.String(32), primary_key=True),
+    sa.Column("kind", sa.String(40), nullable=False),
+    sa.Column("status", sa.String(20), nullable=False, index=True),
+    sa.Column("progress", sa.Float, nullable=False),
+    sa.Column("stage", sa.String(300), nullable=False),
+    sa.Column("error", sa.Text),
+    sa.Column("request", sa.JSON, nullable=False),
+    sa.Column("result", sa.JSON),
+    sa.Column("created", sa.DateTime(timezone=True), nullable=False),
+    sa.Column("updated", sa.DateTime(timezone=True), nullable=False),
+)
+_PROJECTS = sa.Table(
+    "projects",
+    _META,
+    sa.Column("id", sa.String(32), primary_key=True),
+    sa.Column("name", sa.String(300), nullable=False),
+    sa.Column("content", sa.JSON, nullable=False),
+    sa.Column("created", sa.DateTime(timezone=True), nullable=False),
+    sa.Column("updated", sa.DateTime(timezone=True), nullable=False),
+)
+
+
+def _v1(conn: Connection) -> None:
+    for table in (_DATASETS, _JOBS, _PROJECTS):
+        table.create(conn)
+
+
+#: Ordered migrations; version N brings a database from N - 1 to N. Append, never edit.
+_MIGRATIONS: tuple[tuple[int, Callable[[Connection], None]], ...] = ((1, _v1),)
+SCHEMA_VERSION = _MIGRATIONS[-1][0]
+_UNFINISHED = ("queued", "running")
+
+
+def sqlite_url(path: str | Path) -> str:
+    """Return the SQLAlchemy URL of an SQLite file."""
+    return f"sqlite:///{Path(path)}"
+
+
+def _now() -> datetime:
+    return datetime.now(UTC)
+
+
+def _utc(value: datetime) -> datetime:
+    return value if value.tzinfo else value.replace(tzinfo=UTC)
+
+
+def _new_id() -> str:
+    return uuid.uuid4().hex
+
+
+def _pack(spectrum: Spectrum) -> bytes:
+    arrays = {"freq_hz": spectrum.freq_hz, "values": spectrum.values}
+    for name in ("std", "coherence"):
+        if getattr(spectrum, name) is not None:
+            arrays[name] = getattr(spectrum, name)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    return buf.getvalue()
+
+
+def _unpack(blob: bytes, row) -> Spectrum:
+    with np.load(io.BytesIO(blob), allow_pickle=False) as z:
+        return Spectrum(
+            z["freq_hz"],
+            z["values"],
+            row.quantity,
+            row.unit,
+            z["std"] if "std" in z.files else None,
+            z["coherence"] if "coherence" in z.files else None,
+            row.name,
+        )
+
+
+def _dataset(row, with_arrays: bool) -> DatasetRecord:
+    return DatasetRecord(
+        row.id,
+        row.name,
+        row.quantity,
+        row.unit,
+        row.subject,
+        row.kind,
+        row.n_points,
+        row.f_min_hz,
+        row.f_max_hz,
+        _utc(row.created),
+        tuple(row.warnings),
+        row.demo_key,
+        _unpack(row.arrays, row) if with_arrays else None,
+    )
+
+
+def _job(row) -> JobRecord:
+    return JobRecord(
+        row.id,
+        row.kind,
+        row.status,
+        row.progress,
+        row.stage,
+        row.error,
+        row.request,
+        row.result,
+        _utc(row.created),
+        _utc(row.updated),
+    )
+
+
+def _project(row) -> ProjectRecord:
+    return ProjectRecord(row.id, row.name, row.content, _utc(row.created), _utc(row.updated))
+
+
+def _sqlite_pragmas(dbapi_conn, _record) -> None:
+    cur = dbapi_conn.cursor()
+    cur.execute("PRAGMA journal_mode=WAL")
+    cur.execute("PRAGMA foreign_keys=ON")
+    cur.execute("PRAGMA busy_timeout=30000")
+    cur.execute("PRAGMA synchronous=NORMAL")
+    cur.close()
+
+
+_DATASET_SUMMARY = [c for c in _DATASETS.c if c.name not in ("original", "arrays")]
+
+
+class Store:
+    """Transactional access to the GloveLab database.
+
+    Every write runs in one transaction: it is stored whole or not at all.
+
+    Parameters
+    ----------
+    url : str
+        SQLAlchemy URL: ``sqlite:///path/glovelab.db`` (WAL mode, foreign keys on) or
+        ``postgresql+psycopg://user:pass@host/db``.
+    """
+
+    def __init__(self, url: str):
+        self.url = url
+        backend = sa.make_url(url).get_backend_name()
+        if backend == "sqlite":
+            database = sa.make_url(url).database
+            if database and database != ":memory:":
+                Path(database).parent.mkdir(parents=True, exist_ok=True)
+            self.engine: Engine = sa.create_engine(url, connect_args={"timeout": 30})
+            sa.event.listen(self.engine, "connect", _sqlite_pragmas)
+        else:
+            self.engine = sa.create_engine(url, pool_pre_ping=True)
+
+    def close(self) -> None:
+        """Release every pooled connection."""
+        self.engine.dispose()
+
+    # -- schema ------------------------------------------------------------------------------
+    def version(self) -> int:
+        """Return the schema version of the database (0 when empty)."""
+        with self.engine.connect() as conn:
+            if not sa.inspect(conn).has_table(_SCHEMA.name):
+                return 0
+            return conn.execute(sa.select(sa.func.max(_SCHEMA.c.version))).scalar() or 0
+
+    def migrate(self) -> list[int]:
+        """Apply the pending migrations in order, each in its own transaction.
+
+        Returns the versions applied. A database newer than this code is refused.
+        """
+        with self.engine.begin() as conn:
+            _SCHEMA.create(conn, checkfirst=True)
+        current = self.version()
+        if current > SCHEMA_VERSION:
+            raise RuntimeError(
+                f"database schema version {current} is newer than this GloveLab "
+                f"(knows up to {SCHEMA_VERSION}); upgrade GloveLab"
+            )
+        applied = []
+        for version, step in _MIGRATIONS:
+            if version <= current:
+                continue
+            with self.engine.begin() as conn:
+                step(conn)
+                conn.execute(_SCHEMA.insert().values(version=version, applied=_now()))
+            applied.append(version)
+        return applied
+
+    def ping(self) -> bool:
+        """Return True when the database answers."""
+        try:
+            with self.engine.connect() as conn:
+                conn.execute(sa.text("SELECT 1"))
+        except sa.exc.SQLAlchemyError:
+            return False
+        return True
+
+    # -- datasets ----------------------------------------------------------------------------
+    def add_dataset(
+        self,
+        spectrum: Spectrum,
+        *,
+        original: bytes,
+        name: str,
+        subject: str | None = None,
+        kind: str = "spectrum",
+        filename: str | None = None,
+        warnings: Iterable[str] = (),
+        demo_key: str | None = None,
+    ) -> DatasetRecord:
+        """Store a dataset (its original bytes and parsed arrays); return its record.
+
+        With a `demo_key` already stored, the existing dataset is returned instead.
+        """
+        row = {
+            "id": _new_id(),
+            "name": name,
+            "quantity": spectrum.quantity,
+            "unit": spectrum.unit,
+            "subject": subject,
+            "kind": kind,
+            "n_points": int(spectrum.freq_hz.size),
+            "f_min_hz": float(spectrum.freq_hz[0]),
+            "f_max_hz": float(spectrum.freq_hz[-1]),
+            "created": _now(),
+            "warnings": list(warnings),
+            "demo_key": demo_key,
+            "filename": filename,
+            "original": original,
+            "arrays": _pack(spectrum),
+        }
+        try:
+            with self.engine.begin() as conn:
+                conn.execute(_DATASETS.insert().values(**row))
+        except sa.exc.IntegrityError:
+            if demo_key is None:
+                raise
+            existing = self.find_demo(demo_key)
+            if existing is None:
+                raise
+            return existing
+        return self.get_dataset(row["id"])
+
+    def get_dataset(self, dataset_id: str, arrays: bool = True) -> DatasetRecord | None:
+        """Return one dataset (with its spectrum unless `arrays` is False), or None."""
+        cols = list(_DATASETS.c) if arrays else _DATASET_SUMMARY
+        with self.engine.connect() as conn:
+            row = conn.execute(sa.select(*cols).where(_DATASETS.c.id == dataset_id)).first()
+        return None if row is None else _dataset(row, arrays)
+
+    def has_dataset(self, dataset_id: str) -> bool:
+        """Return True when the dataset exists."""
+        with self.engine.connect() as conn:
+            query = sa.select(_DATASETS.c.id).where(_DATASETS.c.id == dataset_id)
+            return conn.execute(query).first() is not None
+
+    def original(self, dataset_id: str) -> tuple[str | None, bytes] | None:
+        """Return ``(filename, bytes)`` of the file as uploaded, or None."""
+        with self.engine.connect() as conn:
+            query = sa.select(_DATASETS.c.filename, _DATASETS.c.original)
+            row = conn.execute(query.where(_DATASETS.c.id == dataset_id)).first()
+        return None if row is None else (row.filename, row.original)
+
+    def find_demo(self, demo_key: str) -> DatasetRecord | None:
+        """Return the demo dataset stored under `demo_key`, or None."""
+        with self.engine.connect() as conn:
+            query = sa.select(*_DATASET_SUMMARY).where(_DATASETS.c.demo_key == demo_key)
+            row = conn.execute(query).first()
+        return None if row is None else _dataset(row, False)
+
+    def list_datasets(self, quantity: str | None = None) -> list[DatasetRecord]:
+        """Return every dataset's summary, oldest first, optionally of one quantity."""
+        query = sa.select(*_DATASET_SUMMARY).order_by(_DATASETS.c.created, _DATASETS.c.id)
+        if quantity is not None:
+            query = query.where(_DATASETS.c.quantity == quantity)
+        with self.engine.connect() as conn:
+            return [_dataset(row, False) for row in conn.execute(query)]
+
+    def delete_dataset(self, dataset_id: str) -> bool:
+        """Delete a dataset; return False when it did not exist."""
+        with self.engine.begin() as conn:
+            result = conn.execute(_DATASETS.delete().where(_DATASETS.c.id == dataset_id))
+        return result.rowcount > 0
+
+    # -- jobs --------------------------------------------------------------------------------
+    def create_job(self, kind: str, request: dict) -> JobRecord:
+        """Store a new queued job; return it."""
+        now = _now()
+        row = {
+            "id": _new_id(),
+            "kind": kind,
+            "status": "queued",
+            "progress": 0.0,
+            "stage": "queued",
+            "error": None,
+            "request": request,
+            "result": None,
+            "created": now,
+            "updated": now,
+        }
+        with self.engine.begin() as conn:
+            conn.execute(_JOBS.insert().values(**row))
+        return self.get_job(row["id"])
+
+    def update_job(self, job_id: str, **fields) -> None:
+        """Update a job's ``status``, ``progress``, ``stage``, ``error`` or ``result``."""
+        unknown = set(fields) - {"status", "progress", "stage", "error", "result"}
+        if unknown:
+            raise ValueError(f"cannot update job field(s) {sorted(unknown)}")
+        with self.engine.begin() as conn:
+            query = _JOBS.update().where(_JOBS.c.id == job_id)
+            conn.execute(query.values(updated=_now(), **fields))
+
+    def get_job(self, job_id: str) -> JobRecord | None:
+        """Return one job, or None."""
+        with self.engine.connect() as conn:
+            row = conn.execute(sa.select(_JOBS).where(_JOBS.c.id == job_id)).first()
+        return None if row is None else _job(row)
+
+    def fail_unfinished(self, reason: str, job_ids: Iterable[str] | None = None) -> int:
+        """Mark queued or running jobs failed with `reason` (all, or those in `job_ids`)."""
+        query = _JOBS.update().where(_JOBS.c.status.in_(_UNFINISHED))
+        if job_ids is not None:
+            query = query.where(_JOBS.c.id.in_(list(job_ids)))
+        with self.engine.begin() as conn:
+            result = conn.execute(query.values(status="failed", error=reason, updated=_now()))
+        return result.rowcount
+
+    # -- projects ----------------------------------------------------------------------------
+    def create_project(self, name: str, content: dict) -> ProjectRecord:
+        """Store a new project; return it."""
+        now = _now()
+        row = {"id": _new_id(), "name": name, "content": content, "created": now, "updated": now}
+        with self.engine.begin() as conn:
+            conn.execute(_PROJECTS.insert().values(**row))
+        return self.get_project(row["id"])
+
+    def get_project(self, project_id: str) -> ProjectRecord | None:
+        """Return one project, or None."""
+        with self.engine.connect() as conn:
+            query = sa.select(_PROJECTS).where(_PROJECTS.c.id == project_id)
+            row = conn.execute(query).first()
+        return None if row is None else _project(row)
+
+    def list_projects(self) -> list[ProjectRecord]:
+        """Return every project, most recently updated first."""
+        query = sa.select(_PROJECTS).order_by(_PROJECTS.c.updated.desc(), _PROJECTS.c.id)
+        with self.engine.connect() as conn:
+            return [_project(row) for row in conn.execute(query)]
+
+    def update_project(self, project_id: str, name: str, content: dict) -> ProjectRecord | None:
+        """Replace a project's name and content; return it, or None when it does not exist."""
+        with self.engine.begin() as conn:
+            query = _PROJECTS.update().where(_PROJECTS.c.id == project_id)
+            result = conn.execute(query.values(name=name, content=content, updated=_now()))
+        return self.get_project(project_id) if result.rowcount else None
+
+    def delete_project(self, project_id: str) -> bool:
+        """Delete a project; return False when it did not exist."""
+        with self.engine.begin() as conn:
+            result = conn.execute(_PROJECTS.delete().where(_PROJECTS.c.id == project_id))
+        return result.rowcount > 0

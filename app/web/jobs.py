@@ -1,0 +1,104 @@
+"""Background jobs in a bounded thread pool, their progress written to the database."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor, wait
+from threading import Event, Lock
+
+from app.store import JobRecord, Store
+
+from .convert import jsonable
+
+__all__ = ["JobRunner", "ProgressCallback"]
+
+ProgressCallback = Callable[..., None]
+_LOG = logging.getLogger("glovelab.jobs")
+_WRITE_EVERY_S = 0.2
+
+
+class _ShutDown(Exception):
+    """Raised inside a job's progress callback when the server stops."""
+
+
+class JobRunner:
+    """Run jobs ``fn(progress) -> dict`` at most `workers` at a time.
+
+    ``progress(fraction, stage="")`` records the job's progress (throttled); when the server shuts
+    down it raises, so a running job stops at its next progress report and is marked failed.
+
+    Parameters
+    ----------
+    store : Store
+        Where jobs and their progress are kept.
+    workers : int
+        Jobs run at once; the rest wait queued.
+    """
+
+    def __init__(self, store: Store, workers: int):
+        self._store = store
+        self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="glovelab-job")
+        self._stop = Event()
+        self._futures: dict[str, Future] = {}
+        self._lock = Lock()
+
+    def submit(self, kind: str, request: dict, fn: Callable[[ProgressCallback], dict]) -> JobRecord:
+        """Store a queued job and schedule it; return the job."""
+        if self._stop.is_set():
+            raise RuntimeError("the server is shutting down")
+        job = self._store.create_job(kind, request)
+        with self._lock:
+            self._futures[job.id] = self._pool.submit(self._run, job.id, fn)
+        return job
+
+    def _run(self, job_id: str, fn: Callable[[ProgressCallback], dict]) -> None:
+        store = self._store
+        store.update_job(job_id, status="running", stage="starting")
+        last = {"t": 0.0, "stage": "starting"}
+
+        def progress(fraction: float, stage: str = "") -> None:
+            if self._stop.is_set():
+                raise _ShutDown
+            now = time.monotonic()
+            stage = stage or last["stage"]
+            if stage == last["stage"] and now - last["t"] < _WRITE_EVERY_S:
+                return
+            last.update(t=now, stage=stage)
+            value = min(max(float(fraction), 0.0), 1.0)
+            store.update_job(job_id, progress=value, stage=stage[:300])
+
+        try:
+            result = jsonable(fn(progress))
+        except _ShutDown:
+            store.update_job(
+                job_id, status="failed", error="the server shut down while the job was running"
+            )
+        except ValueError as exc:
+            store.update_job(job_id, status="failed", error=str(exc))
+        except Exception as exc:  # a bug in the job must not lose the job's status
+            _LOG.exception("job %s failed", job_id)
+            store.update_job(job_id, status="failed", error=f"internal error: {exc!r}")
+        else:
+            store.update_job(job_id, status="done", progress=1.0, stage="done", result=result)
+        finally:
+            with self._lock:
+                self._futures.pop(job_id, None)
+
+    def shutdown(self, grace_s: float) -> None:
+        """Stop: queued jobs fail at once, running ones get `grace_s` to finish, then fail."""
+        with self._lock:
+            pending = dict(self._futures)
+        cancelled = [job_id for job_id, fut in pending.items() if fut.cancel()]
+        if cancelled:
+            self._store.fail_unfinished("the server shut down before the job started", cancelled)
+        running = [fut for job_id, fut in pending.items() if job_id not in cancelled]
+        wait(running, timeout=grace_s)
+        self._stop.set()
+        wait(running, timeout=5.0)
+        with self._lock:
+            left = list(self._futures)
+        if left:
+            self._store.fail_unfinished("the server shut down while the job was running", left)
+        self._pool.shutdown(wait=False, cancel_futures=True)

@@ -1,0 +1,1 @@
+"""API routers: every module here defines ``router`` and is included by the app factory."""

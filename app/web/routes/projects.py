@@ -1,0 +1,70 @@
+"""Projects: named sets of dataset ids, parameters, extensions and results."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, HTTPException, Response
+
+from app.store import ProjectRecord, Store
+
+from ..deps import StoreDep
+from ..schemas import ErrorResponse, Project, ProjectIn, ProjectList
+
+__all__ = ["router"]
+
+router = APIRouter(tags=["projects"])
+_NOT_FOUND = {404: {"model": ErrorResponse, "description": "No such project"}}
+
+
+def _out(record: ProjectRecord) -> dict:
+    return {
+        "id": record.id,
+        "name": record.name,
+        **record.content,
+        "created": record.created,
+        "updated": record.updated,
+    }
+
+
+def _content(body: ProjectIn, store: Store) -> dict:
+    for quantity, dataset_id in body.datasets.items():
+        if not store.has_dataset(dataset_id):
+            raise HTTPException(422, f"datasets.{quantity}: no dataset with id {dataset_id!r}")
+    return body.model_dump(exclude={"name"}, mode="json")
+
+
+@router.post("/api/projects", status_code=201, response_model=Project, responses=_NOT_FOUND)
+def create_project(body: ProjectIn, store: StoreDep) -> dict:
+    """Save a project; open it in the page with ``/?project=<id>``."""
+    return _out(store.create_project(body.name, _content(body, store)))
+
+
+@router.get("/api/projects", response_model=ProjectList)
+def list_projects(store: StoreDep) -> dict:
+    """Return every project, most recently updated first."""
+    return {"projects": [_out(r) for r in store.list_projects()]}
+
+
+@router.get("/api/projects/{project_id}", response_model=Project, responses=_NOT_FOUND)
+def get_project(project_id: str, store: StoreDep) -> dict:
+    """Return one project."""
+    record = store.get_project(project_id)
+    if record is None:
+        raise HTTPException(404, f"no project with id {project_id!r}")
+    return _out(record)
+
+
+@router.put("/api/projects/{project_id}", response_model=Project, responses=_NOT_FOUND)
+def update_project(project_id: str, body: ProjectIn, store: StoreDep) -> dict:
+    """Replace a project's name and content."""
+    record = store.update_project(project_id, body.name, _content(body, store))
+    if record is None:
+        raise HTTPException(404, f"no project with id {project_id!r}")
+    return _out(record)
+
+
+@router.delete("/api/projects/{project_id}", status_code=204, responses=_NOT_FOUND)
+def delete_project(project_id: str, store: StoreDep) -> Response:
+    """Delete a project."""
+    if not store.delete_project(project_id):
+        raise HTTPException(404, f"no project with id {project_id!r}")
+    return Response(status_code=204)

@@ -1,0 +1,374 @@
+"""Every request and response schema of the REST API, with OpenAPI examples."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = [
+    "CalibrateRequest",
+    "CalibrateResponse",
+    "Complex",
+    "ComplexSpectrum",
+    "DatasetDetail",
+    "DatasetJSON",
+    "DatasetList",
+    "DatasetSummary",
+    "DemoDatasets",
+    "DiagnoseDatasets",
+    "DiagnoseRequest",
+    "ErrorResponse",
+    "ExtensionInfo",
+    "Grid",
+    "Health",
+    "IsoBand",
+    "IsoRatingOut",
+    "Job",
+    "JobCreated",
+    "ModelInfo",
+    "ModelsResponse",
+    "ParameterInfo",
+    "PredictRequest",
+    "PredictResponse",
+    "Project",
+    "ProjectIn",
+    "ProjectList",
+    "Quantity",
+    "TransmissibilityErrors",
+]
+
+Quantity = Literal["apparent_mass", "dynamic_stiffness", "transmissibility"]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Frequency = Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)]
+DatasetId = Annotated[str, Field(min_length=1, max_length=64, examples=["3f2a9c..."])]
+Name = Annotated[str, Field(max_length=300)]
+_EXAMPLE_C = {"real": [0.29, 0.31], "imag": [-0.01, -0.02], "magnitude": [0.29, 0.31],
+              "phase_deg": [-2.0, -3.7]}  # fmt: skip
+
+
+class ErrorResponse(BaseModel):
+    """A refused request: what was wrong and where."""
+
+    detail: Any = Field(..., examples=["line 7, column 2: 'abc' is not a number"])
+    file: str | None = None
+    line: int | None = None
+    column: int | str | None = None
+
+
+class Health(BaseModel):
+    """Service status."""
+
+    status: Literal["ok", "degraded"] = Field(..., examples=["ok"])
+    version: str = Field(..., examples=["0.1.0"])
+    database: Literal["ok", "unavailable"] = Field(..., examples=["ok"])
+    schema_version: int = Field(..., examples=[1])
+
+
+class ParameterInfo(BaseModel):
+    """One model parameter, as the page's sliders need it."""
+
+    name: str = Field(..., examples=["k1"])
+    unit: str = Field(..., examples=["N/m"])
+    default: float = Field(..., examples=[2345.0])
+    min: float = Field(..., examples=[10.0])
+    max: float = Field(..., examples=[1e6])
+    log: bool = Field(..., examples=[True])
+    description: str = Field(..., examples=["tissue-palm stiffness"])
+    group: str = Field(..., examples=["hand"])
+
+
+class ModelInfo(BaseModel):
+    """A base model and its parameters."""
+
+    name: str = Field(..., examples=["paper"])
+    title: str
+    parameters: list[ParameterInfo]
+
+
+class ExtensionInfo(BaseModel):
+    """A candidate physics extension and its extra parameters."""
+
+    name: str = Field(..., examples=["arm_inertia"])
+    title: str
+    applies_to: str = Field(..., examples=["hand"])
+    parameters: list[ParameterInfo]
+
+
+class ModelsResponse(BaseModel):
+    """Every model and extension with its parameters."""
+
+    models: list[ModelInfo]
+    extensions: list[ExtensionInfo]
+
+
+class DatasetSummary(BaseModel):
+    """A stored dataset without its arrays."""
+
+    id: str = Field(..., examples=["6f1c0e5b2a8d4e34b1f0c2a9d8e7f601"])
+    name: str = Field(..., examples=["subject3_am.csv"])
+    quantity: Quantity
+    unit: str = Field(..., examples=["kg"])
+    subject: str | None = Field(None, examples=["S3"])
+    kind: Literal["spectrum", "time_history"] = "spectrum"
+    n_points: int = Field(..., examples=[120])
+    f_min_hz: float = Field(..., examples=[5.0])
+    f_max_hz: float = Field(..., examples=[300.0])
+    created: datetime
+    warnings: list[str] = Field(default_factory=list)
+
+
+class DatasetDetail(DatasetSummary):
+    """A stored dataset with its arrays."""
+
+    frequency_hz: list[float]
+    real: list[float]
+    imag: list[float]
+    std: list[float] | None = None
+    coherence: list[float] | None = None
+
+
+class DatasetList(BaseModel):
+    """Stored datasets, oldest first."""
+
+    datasets: list[DatasetSummary]
+
+
+class DemoDatasets(BaseModel):
+    """The bundled demo datasets, one per quantity."""
+
+    datasets: dict[str, DatasetSummary]
+
+
+class DatasetJSON(BaseModel):
+    """A spectrum posted as JSON arrays: ``real``+``imag`` or ``magnitude``+``phase_deg``."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "quantity": "apparent_mass",
+                    "name": "S3 apparent mass",
+                    "subject": "S3",
+                    "frequency_hz": [10.0, 20.0, 40.0],
+                    "real": [0.30, 0.25, 0.05],
+                    "imag": [-0.05, -0.12, -0.08],
+                }
+            ]
+        },
+    )
+
+    quantity: Quantity
+    name: Name | None = None
+    subject: Name | None = None
+    frequency_hz: list[Frequency] = Field(..., min_length=1)
+    real: list[Finite] | None = None
+    imag: list[Finite] | None = None
+    magnitude: list[Finite] | None = None
+    phase_deg: list[Finite] | None = None
+    std: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = None
+    coherence: list[Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]] | None = None
+
+
+class Grid(BaseModel):
+    """A frequency grid."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    f_min_hz: Frequency = 2.0
+    f_max_hz: Frequency = 300.0
+    n: int = Field(150, ge=2)
+    spacing: Literal["linear", "log"] = "linear"
+
+
+class PredictRequest(BaseModel):
+    """What to predict; every field optional (``{}`` = Table 2 on 2-300 Hz, 150 points)."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "parameters": {"k1": 2500.0, "c4": 4.0},
+                    "grid": {"f_min_hz": 2, "f_max_hz": 300, "n": 150, "spacing": "linear"},
+                },
+                {},
+            ]
+        },
+    )
+
+    parameters: dict[str, Finite] = Field(default_factory=dict, examples=[{"k1": 2500.0}])
+    extensions: list[str] = Field(default_factory=list, examples=[[]])
+    grid: Grid | None = None
+    frequency_hz: list[Frequency] | None = Field(None, min_length=1)
+    datasets: dict[Quantity, DatasetId] = Field(default_factory=dict)
+
+
+class Complex(BaseModel):
+    """Complex values as parallel lists."""
+
+    model_config = ConfigDict(json_schema_extra={"examples": [_EXAMPLE_C]})
+
+    real: list[float]
+    imag: list[float]
+    magnitude: list[float]
+    phase_deg: list[float]
+
+
+class ComplexSpectrum(Complex):
+    """A complex spectrum with its frequencies."""
+
+    frequency_hz: list[float]
+
+
+class TransmissibilityErrors(BaseModel):
+    """RMS relative complex error against the measured transmissibility."""
+
+    model_rms_relative: float
+    impedance_rms_relative: float | None = None
+
+
+class IsoBand(BaseModel):
+    """One one-third-octave band of the ISO 10819 rating."""
+
+    label: str = Field(..., examples=["25"])
+    centre_hz: float
+    tr: float
+    wh: float
+
+
+class IsoRatingOut(BaseModel):
+    """ISO 10819 rating: TR_M (25-200 Hz), TR_H (200-1250 Hz) and the verdict."""
+
+    tr_m: float = Field(..., examples=[0.97])
+    tr_h: float = Field(..., examples=[0.58])
+    anti_vibration: bool
+    rule: str = Field(..., examples=["iso10819_2013"])
+    bands: list[IsoBand]
+
+
+class PredictResponse(BaseModel):
+    """Model spectra, measured spectra, the mechanical-impedance TR, errors and ISO rating."""
+
+    frequency_hz: list[float]
+    parameters: dict[str, float]
+    extensions: list[str] = Field(default_factory=list)
+    model: dict[Quantity, Complex]
+    measured: dict[Quantity, ComplexSpectrum]
+    impedance_transmissibility: ComplexSpectrum | None
+    errors: dict[str, TransmissibilityErrors]
+    iso10819: IsoRatingOut
+    iso10819_measured: IsoRatingOut | None
+
+
+class CalibrateRequest(BaseModel):
+    """Fit the hand (to an apparent mass) or the glove (to a dynamic stiffness)."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [{"dataset_id": "6f1c0e5b2a8d4e34b1f0c2a9d8e7f601", "band_hz": [5, 300]}]
+        },
+    )
+
+    dataset_id: DatasetId
+    free: list[str] | None = Field(None, examples=[["k1", "c1", "kr3"]])
+    parameters: dict[str, Finite] = Field(default_factory=dict)
+    band_hz: tuple[Frequency, Frequency] | None = None
+    objective: Literal["default", "paper"] = "default"
+    starts: int | None = Field(None, ge=1, le=64)
+
+
+class CalibrateResponse(BaseModel):
+    """The calibration result (``to_dict()`` of the core) with the fitted curve."""
+
+    model_config = ConfigDict(extra="allow")
+
+    parameters: Any
+    fit: Any
+    warnings: list[str] = Field(default_factory=list)
+    starts: Any = None
+    fitted: ComplexSpectrum
+    values: dict[str, float]
+
+
+class DiagnoseDatasets(BaseModel):
+    """Dataset ids of the measurements to diagnose."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    apparent_mass: DatasetId
+    dynamic_stiffness: DatasetId
+    transmissibility: DatasetId | None = None
+
+
+class DiagnoseRequest(BaseModel):
+    """Start a diagnosis of model against measurements."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    datasets: DiagnoseDatasets
+    parameters: dict[str, Finite] = Field(default_factory=dict)
+
+
+class JobCreated(BaseModel):
+    """A job was accepted."""
+
+    job_id: str
+
+
+class Job(BaseModel):
+    """A background job's status and, when done, its result."""
+
+    id: str
+    kind: str = Field(..., examples=["diagnose"])
+    status: Literal["queued", "running", "done", "failed"]
+    progress: float = Field(..., ge=0, le=1)
+    stage: str
+    error: str | None
+    result: dict[str, Any] | None
+    created: datetime
+    updated: datetime
+
+
+class ProjectIn(BaseModel):
+    """A named set of dataset ids, parameters, extensions and results."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "name": "glove A, subject 3",
+                    "datasets": {"apparent_mass": "6f1c0e5b2a8d4e34b1f0c2a9d8e7f601"},
+                    "parameters": {"k4": 1379.0},
+                    "extensions": [],
+                    "results": {},
+                }
+            ]
+        },
+    )
+
+    name: Annotated[str, Field(min_length=1, max_length=300)]
+    datasets: dict[Quantity, DatasetId] = Field(default_factory=dict)
+    parameters: dict[str, Finite] = Field(default_factory=dict)
+    extensions: list[Annotated[str, Field(max_length=100)]] = Field(default_factory=list)
+    results: dict[str, Any] = Field(default_factory=dict)
+
+
+class Project(ProjectIn):
+    """A stored project."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    id: str
+    created: datetime
+    updated: datetime
+
+
+class ProjectList(BaseModel):
+    """Stored projects, most recently updated first."""
+
+    projects: list[Project]

@@ -1,0 +1,49 @@
+"""Server configuration from ``GLOVELAB_*`` environment variables."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from app.store import sqlite_url
+
+__all__ = ["Settings", "get_settings"]
+
+
+class Settings(BaseSettings):
+    """GloveLab server settings; each field is read from ``GLOVELAB_<NAME>``."""
+
+    model_config = SettingsConfigDict(env_prefix="GLOVELAB_", extra="ignore")
+
+    data_dir: Path = Field(Path("./var"), description="folder of the SQLite database")
+    database_url: str | None = Field(
+        None,
+        description="SQLAlchemy URL (default: SQLite file glovelab.db in data_dir); "
+        "PostgreSQL: postgresql+psycopg://user:password@host:5432/glovelab",
+    )
+    api_token: str | None = Field(
+        None, description="when set, every write needs 'Authorization: Bearer <token>'"
+    )
+    protect_reads: bool = Field(False, description="require the token for reads too")
+    max_upload_bytes: int = Field(20 * 1024 * 1024, gt=0, description="upload size limit [B]")
+    max_points: int = Field(100_000, gt=1, description="longest array accepted")
+    workers: int = Field(1, ge=1, description="uvicorn worker processes (glovelab serve)")
+    job_workers: int = Field(2, ge=1, description="diagnosis jobs run at once per worker")
+    shutdown_grace_s: float = Field(
+        30.0, ge=0, description="on shutdown, wait this long for running jobs [s]"
+    )
+    log_level: str = Field("info", description="logging level (debug, info, warning, error)")
+    load_demo: bool = Field(True, description="seed the bundled demo datasets on first start")
+
+    def resolved_database_url(self) -> str:
+        """Return `database_url`, or the SQLite file in `data_dir`."""
+        return self.database_url or sqlite_url(self.data_dir.resolve() / "glovelab.db")
+
+
+@lru_cache
+def get_settings() -> Settings:
+    """Return the settings read from the environment (cached; tests override it)."""
+    return Settings()
