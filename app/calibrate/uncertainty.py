@@ -1,0 +1,165 @@
+"""Parameter uncertainty: Jacobian covariance, profile-likelihood intervals, identifiability."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, least_squares
+from scipy.stats import chi2
+
+from .problem import Problem
+
+__all__ = ["CHI2_95", "IDENTIFIABLE_RATIO", "Uncertainty", "assess"]
+
+#: 95 % quantile of chi^2 with one degree of freedom (profile-likelihood threshold).
+CHI2_95 = float(chi2.ppf(0.95, 1))
+#: A parameter whose 95 % interval spans more than this factor is not identifiable.
+IDENTIFIABLE_RATIO = 10.0
+#: Fraction of the fit-space range within which a value counts as on its bound.
+_AT_BOUND = 1e-4
+#: Relative singular-value floor of the Jacobian (directions below carry no information).
+_RCOND = 1e-12
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Uncertainty of the free parameters at the optimum.
+
+    Attributes
+    ----------
+    stderr : ndarray
+        Standard errors [parameter units] (delta method from the fit-space covariance).
+    ci95 : ndarray
+        95 % intervals, shape ``(n, 2)`` [parameter units].
+    at_bound : ndarray of bool
+        Value on a bound.
+    correlation : ndarray
+        Correlation matrix (fit space).
+    identifiable : ndarray of bool
+        Determined by the data.
+    profiled : tuple of str
+        Parameters whose interval came (at least on one side) from the profile likelihood.
+    """
+
+    stderr: np.ndarray
+    ci95: np.ndarray
+    at_bound: np.ndarray
+    correlation: np.ndarray
+    identifiable: np.ndarray
+    profiled: tuple
+
+
+def _covariance(jac: np.ndarray, s2: float) -> np.ndarray:
+    """Return ``s2 (J^T J)^-1`` by SVD, non-informative directions getting huge variance."""
+    _, s, vt = np.linalg.svd(jac, full_matrices=False)
+    floor = max(s.max(initial=0.0) * _RCOND, np.finfo(float).tiny)
+    return s2 * (vt.T / np.maximum(s, floor) ** 2) @ vt
+
+
+def _profile_cost(problem: Problem, u_best: np.ndarray, j: int, t: float) -> float:
+    """Return the best cost with fit coordinate ``j`` fixed at `t`, the others re-optimised."""
+    keep = np.arange(u_best.size) != j
+
+    def full(v):
+        u = u_best.copy()
+        u[keep], u[j] = v, t
+        return u
+
+    if not keep.any():
+        return float(problem.costs(full(np.empty(0))[None, :])[0])
+    lo, hi = problem.space.lo_u[keep], problem.space.hi_u[keep]
+    v0 = np.clip(u_best[keep], lo, hi)
+    sol = least_squares(
+        lambda v: problem.fun(full(v)),
+        v0,
+        jac=lambda v: problem.jac(full(v))[:, keep],
+        bounds=(lo, hi),
+        method="trf",
+        ftol=1e-8,
+        xtol=1e-8,
+        gtol=1e-8,
+        max_nfev=50 * (keep.sum() + 1),
+    )
+    return 2.0 * float(sol.cost)
+
+
+def _profile_end(problem, u_best, j, cost_best, threshold, bound) -> float:
+    """Return the fit coordinate where the profile crosses `threshold` going towards `bound`."""
+
+    def excess(t):
+        return _profile_cost(problem, u_best, j, t) - threshold
+
+    if excess(bound) <= 0:
+        return float(bound)
+    return float(brentq(excess, u_best[j], bound, xtol=1e-3, rtol=1e-6))
+
+
+def assess(
+    problem: Problem, u_best: np.ndarray, cost_best: float, s2: float, profile: str = "auto"
+) -> Uncertainty:
+    """Return the uncertainty of the free parameters at the optimum `u_best`.
+
+    The covariance in the fit space is ``s2 (J^T J)^-1`` with ``J`` the residual Jacobian and
+    ``s2`` the residual variance (1 when the residuals are standardised by the measurement
+    std). Intervals are Wald intervals ``u +- 1.96 sigma`` in the fit space (log space for most
+    parameters, so they are asymmetric in the parameter). Where a parameter sits on a bound or
+    its Wald interval meets one, that side comes from the profile likelihood: the point where
+    the re-optimised cost rises by ``s2 * chi2_{1,0.95}``.
+
+    Parameters
+    ----------
+    problem : Problem
+        The calibration problem.
+    u_best : ndarray
+        Optimum in the fit space.
+    cost_best : float
+        Sum of squared residuals at the optimum.
+    s2 : float
+        Residual variance.
+    profile : str
+        ``auto`` (as above), ``all`` (profile every side of every parameter) or ``none``.
+    """
+    space = problem.space
+    lo_u, hi_u = space.lo_u, space.hi_u
+    cov = _covariance(problem.jac(u_best), s2)
+    sigma_u = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sigma_u, sigma_u)
+    corr = np.clip(np.nan_to_num(corr), -1.0, 1.0)
+    np.fill_diagonal(corr, 1.0)
+    tol = _AT_BOUND * (hi_u - lo_u)
+    at_lo, at_hi = u_best - lo_u <= tol, hi_u - u_best <= tol
+    ends = np.column_stack([u_best - 1.96 * sigma_u, u_best + 1.96 * sigma_u])
+    threshold = cost_best + s2 * CHI2_95
+    profiled = []
+    for j, name in enumerate(space.names):
+        for side, bound, at in ((0, lo_u[j], at_lo[j]), (1, hi_u[j], at_hi[j])):
+            meets = ends[j, side] <= bound if side == 0 else ends[j, side] >= bound
+            odd = at_lo[j] or at_hi[j] or meets
+            wanted = s2 > 0 and (profile == "all" or (profile == "auto" and odd))
+            if at:
+                ends[j, side] = bound
+            elif wanted:
+                ends[j, side] = _profile_end(problem, u_best, j, cost_best, threshold, bound)
+            if wanted and name not in profiled:
+                profiled.append(name)
+    ends = np.clip(ends, lo_u[:, None], hi_u[:, None])
+    x = space.to_x(u_best)
+    ci = space.to_x(ends.T).T
+    stderr = np.where(np.isfinite(sigma_u), space.dx_du(x) * sigma_u, np.inf)
+    both = (ends[:, 0] <= lo_u + tol) & (ends[:, 1] >= hi_u - tol)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        wide = np.where(
+            space.log,
+            ci[:, 1] / ci[:, 0] > IDENTIFIABLE_RATIO,
+            (ci[:, 1] - ci[:, 0]) > 0.5 * (space.hi - space.lo),
+        )
+    return Uncertainty(
+        stderr=stderr,
+        ci95=ci,
+        at_bound=at_lo | at_hi,
+        correlation=corr,
+        identifiable=~(both | wide),
+        profiled=tuple(profiled),
+    )
