@@ -3,12 +3,25 @@
 const TOKEN_KEY = "glovelab-api-token";
 
 export class ApiError extends Error {
-  constructor(status, detail) {
-    super(formatDetail(detail) || `HTTP ${status}`);
+  /** `body` is the error response: `{detail, file?, line?, column?}`. */
+  constructor(status, body) {
+    const detail = body ? body.detail : null;
+    let message = formatDetail(detail) || `HTTP ${status}`;
+    const where = body ? location(body) : "";
+    if (where && !/\bline\b/i.test(message)) message = `${where}: ${message}`;
+    super(message);
     this.name = "ApiError";
     this.status = status;
     this.detail = detail;
   }
+}
+
+/** "line 3, column 2" from the fields a 422 for a refused file carries (or ""). */
+function location(body) {
+  const parts = [];
+  if (body.line != null) parts.push(`line ${body.line}`);
+  if (body.column != null) parts.push(`column ${body.column}`);
+  return parts.join(", ");
 }
 
 export function setToken(token) {
@@ -71,6 +84,6 @@ export async function api(method, path, body = undefined, { signal } = {}) {
       data = { detail: text };
     }
   }
-  if (!response.ok) throw new ApiError(response.status, data ? data.detail : null);
+  if (!response.ok) throw new ApiError(response.status, data);
   return data;
 }

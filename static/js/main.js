@@ -1,6 +1,6 @@
 // GloveLab page: wires the data panel, sliders, plots and actions to the REST API.
 
-import { api, ApiError, formatDetail, getToken, setToken } from "./api.js";
+import { api, ApiError, getToken, setToken } from "./api.js";
 import { formatValue, ParamPanel } from "./params.js";
 import { draw, downloadPng, LABELS, QUANTITIES } from "./plots.js";
 import { describeDiagnosis } from "./diagnosis.js";
@@ -120,7 +120,7 @@ async function uploadFile(q, file) {
     datasetsChanged();
   } catch (error) {
     if (error instanceof ApiError) {
-      showDataError(q, `${file.name}: ${formatDetail(error.detail) || error.message}`);
+      showDataError(q, `${file.name}: ${error.message}`);
       status(`${file.name} was refused; see the message under ${LABELS[q].title}.`, "error");
     } else reportError(error, "Upload");
   }

@@ -98,7 +98,7 @@ class ParamControl {
   set(value, { fromSlider = false } = {}) {
     this.value = clamp(value, this.spec.min, this.spec.max);
     if (!fromSlider) this.range.value = String(this.toPosition(this.value));
-    this.number.value = formatValue(this.value, 6);
+    this.number.value = String(Number(this.value.toPrecision(6)));
     this.range.setAttribute("aria-valuetext", `${formatValue(this.value)} ${this.spec.unit || ""}`.trim());
   }
 }

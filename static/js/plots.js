@@ -43,9 +43,9 @@ function seriesTraces(key, freq, series) {
     x: freq,
     legendgroup: key,
     line: { color: s.color, dash: s.dash, width: s.width },
-    marker: s.markers ? { size: 3, color: s.color } : undefined,
     hovertemplate: `${s.name}<br>%{x:.4g} Hz: %{y:.4g}<extra></extra>`,
   };
+  if (s.markers) common.marker = { size: 3, color: s.color };
   return [
     { ...common, uid: `${key}-mag`, name: s.name, y: series.magnitude, xaxis: "x", yaxis: "y" },
     {
@@ -62,6 +62,13 @@ function seriesTraces(key, freq, series) {
 
 function layout(quantity, bands) {
   const label = LABELS[quantity];
+  const yaxis = {
+    domain: [0.4, 1],
+    type: label.logY ? "log" : "linear",
+    title: { text: label.symbol, standoff: 4 },
+    exponentformat: "power",
+  };
+  if (!label.logY) yaxis.rangemode = "tozero";
   const shapes = [];
   const annotations = [];
   for (const band of bands) {
@@ -97,13 +104,7 @@ function layout(quantity, bands) {
     showlegend: true,
     legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom", font: { size: 11 } },
     xaxis: { type: "log", anchor: "y", matches: "x2", showticklabels: false, showgrid: true },
-    yaxis: {
-      domain: [0.4, 1],
-      type: label.logY ? "log" : "linear",
-      title: { text: label.symbol, standoff: 4 },
-      rangemode: label.logY ? undefined : "tozero",
-      exponentformat: "power",
-    },
+    yaxis,
     xaxis2: { type: "log", anchor: "y2", title: { text: "frequency [Hz]", standoff: 2 } },
     yaxis2: { domain: [0, 0.32], title: { text: "phase [deg]", standoff: 4 } },
     shapes,

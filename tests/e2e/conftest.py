@@ -26,7 +26,6 @@ CHROMIUM_ARGS = [
 ]
 PORTS = range(18200, 18300)
 ROOT = Path(__file__).resolve().parents[2]
-SCREENSHOTS = ROOT / "artifacts" / "screenshots"
 
 #: Parameters of the synthetic "measured" hand and glove (Table 2 values moved by 10-40 %).
 TRUTH = {"k1": 3100.0, "c1": 13.0, "m1": 0.33, "kr3": 6.5, "k4": 1900.0, "c4": 3.1}
@@ -57,7 +56,7 @@ def server(tmp_path_factory):
     """Base URL of the real GloveLab app served by uvicorn on a fresh SQLite database."""
     data_dir = tmp_path_factory.mktemp("glovelab-data")
     port = _free_port()
-    env = {**os.environ, "GLOVELAB_DATA_DIR": str(data_dir), "GLOVELAB_LOG_LEVEL": "warning"}
+    env = {**os.environ, "GLOVELAB_DATA_DIR": str(data_dir), "GLOVELAB_LOAD_DEMO": "false"}
     env.pop("GLOVELAB_API_TOKEN", None)
     env.pop("GLOVELAB_DATABASE_URL", None)
     log = open(data_dir / "server.log", "wb")  # noqa: SIM115 - closed below
@@ -89,16 +88,6 @@ def server(tmp_path_factory):
             process.kill()
             process.wait()
         log.close()
-
-
-def require(server: str, method: str, path: str) -> None:
-    """Skip the calling test while the api branch lacks the endpoint (never fake it)."""
-    response = httpx.request(method, f"{server}{path}", json={} if method != "GET" else None)
-    missing = response.status_code == 405 or (
-        response.status_code == 404 and response.json().get("detail") == "Not Found"
-    )
-    if missing:
-        pytest.skip(f"needs {method} {path} from the api branch")
 
 
 @pytest.fixture(scope="session")
@@ -162,20 +151,6 @@ def page(browser, server):
         page.watch.check()
     finally:
         context.close()
-
-
-def open_app(page, server: str, query: str = "") -> None:
-    """Load the page and wait until the sliders and the first prediction are drawn."""
-    page.goto(f"{server}/{query}")
-    page.wait_for_selector("body[data-ready=true]")
-
-
-def screenshot(page, name: str) -> Path:
-    """Save a full-page screenshot to artifacts/screenshots/<name>.png."""
-    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
-    path = SCREENSHOTS / f"{name}.png"
-    page.screenshot(path=str(path), full_page=True)
-    return path
 
 
 def _write_csv(path: Path, freq_hz: np.ndarray, values: np.ndarray) -> None:

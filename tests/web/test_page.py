@@ -3,14 +3,20 @@
 from __future__ import annotations
 
 import re
+import warnings
 from html.parser import HTMLParser
 
 import pytest
-from fastapi.testclient import TestClient
+
+with warnings.catch_warnings():
+    # starlette warns at import when it finds httpx rather than httpx2; either client works here.
+    warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
+    from fastapi.testclient import TestClient
 
 from app.resources import static_dir
 from app.web.main import create_app
 from app.web.routes.page import plotly_bundle
+from app.web.settings import Settings
 
 #: XML namespace identifiers are names, not fetched URLs; any other http(s) URL is refused.
 NAMESPACES = {
@@ -32,16 +38,10 @@ ELEMENTS = (
 
 
 @pytest.fixture
-def client(tmp_path, monkeypatch):
-    monkeypatch.setenv("GLOVELAB_DATA_DIR", str(tmp_path))
-    monkeypatch.delenv("GLOVELAB_API_TOKEN", raising=False)
-    monkeypatch.delenv("GLOVELAB_DATABASE_URL", raising=False)
-    from app.web import settings
-
-    settings.get_settings.cache_clear()
-    with TestClient(create_app()) as client:
+def client(tmp_path):
+    settings = Settings(data_dir=tmp_path, api_token=None, database_url=None, load_demo=False)
+    with TestClient(create_app(settings)) as client:
         yield client
-    settings.get_settings.cache_clear()
 
 
 class _Assets(HTMLParser):

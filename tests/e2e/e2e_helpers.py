@@ -1,0 +1,34 @@
+"""Helpers shared by the browser tests: open the page, screenshots, skip on missing endpoints."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import httpx
+import pytest
+
+SCREENSHOTS = Path(__file__).resolve().parents[2] / "artifacts" / "screenshots"
+
+
+def require(server: str, method: str, path: str) -> None:
+    """Skip the calling test while the api branch lacks the endpoint (never fake it)."""
+    response = httpx.request(method, f"{server}{path}", json={} if method != "GET" else None)
+    missing = response.status_code == 405 or (
+        response.status_code == 404 and response.json().get("detail") == "Not Found"
+    )
+    if missing:
+        pytest.skip(f"needs {method} {path} from the api branch")
+
+
+def open_app(page, server: str, query: str = "") -> None:
+    """Load the page and wait until the sliders and the first prediction are drawn."""
+    page.goto(f"{server}/{query}")
+    page.wait_for_selector("body[data-ready=true]")
+
+
+def screenshot(page, name: str) -> Path:
+    """Save a full-page screenshot to artifacts/screenshots/<name>.png."""
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    path = SCREENSHOTS / f"{name}.png"
+    page.screenshot(path=str(path), full_page=True)
+    return path

@@ -1,0 +1,277 @@
+"""The page end to end: the real app, headless Debian chromium, data files through the inputs."""
+
+from __future__ import annotations
+
+import math
+import re
+import statistics
+from pathlib import Path
+
+import httpx
+import pytest
+from e2e_helpers import open_app, require, screenshot
+
+pytestmark = pytest.mark.e2e
+
+QUANTITIES = ("apparent_mass", "dynamic_stiffness", "transmissibility")
+SLIDERS = ("k1", "k2", "kr3", "k4", "c1", "c2", "cr3", "c4", "m1", "m2", "m_ts")
+
+#: JS: the y values of one trace (by uid) of a Plotly div.
+TRACE_Y = """([div, uid]) => {
+  const gd = document.getElementById(div);
+  const trace = (gd.data || []).find((t) => t.uid === uid);
+  return trace ? Array.from(trace.y) : null;
+}"""
+
+#: JS: move a slider to each position in turn; time from the input event to the TR redraw.
+LATENCY = """async ([name, positions]) => {
+  const gd = document.getElementById("plot-transmissibility");
+  const slider = document.querySelector(`input[type=range][name="${name}"]`);
+  const times = [];
+  for (const position of positions) {
+    const drawn = new Promise((resolve) => {
+      const done = () => {
+        gd.removeListener("plotly_afterplot", done);
+        resolve(performance.now());
+      };
+      gd.on("plotly_afterplot", done);
+    });
+    const t0 = performance.now();
+    slider.value = String(position);
+    slider.dispatchEvent(new Event("input", { bubbles: true }));
+    times.push((await drawn) - t0);
+    await new Promise((resolve) => setTimeout(resolve, 350));  // let the other redraws settle
+  }
+  return times;
+}"""
+
+
+def upload_files(page, files) -> None:
+    """Set every quantity's file input and wait until its measured curve is plotted."""
+    for q in QUANTITIES:
+        page.set_input_files(f"input[name=file-{q}]", str(files[q]))
+        page.wait_for_function("q => document.getElementById(`dataset-${q}`).value !== ''", arg=q)
+    for q in QUANTITIES:
+        page.wait_for_function(
+            "([d, u]) => (document.getElementById(d).data || []).some((t) => t.uid === u)",
+            arg=[f"plot-{q}", "measured-mag"],
+        )
+
+
+def shown_number(page, selector: str) -> float:
+    text = page.locator(selector).inner_text()
+    match = re.search(r"[-+]?\d+(\.\d+)?(e[-+]?\d+)?", text)
+    assert match, f"{selector} shows no number: {text!r}"
+    return float(match.group())
+
+
+def model_tr(page) -> list[float]:
+    return page.evaluate(TRACE_Y, ["plot-transmissibility", "model-mag"])
+
+
+def wait_tr_change(page, before: list[float]) -> list[float]:
+    page.wait_for_function(
+        """([div, before]) => {
+          const t = (document.getElementById(div).data || []).find((x) => x.uid === "model-mag");
+          return t && Array.from(t.y).some((y, i) => Math.abs(y - before[i]) > 1e-9);
+        }""",
+        arg=["plot-transmissibility", before],
+    )
+    return model_tr(page)
+
+
+def test_sliders_are_built_from_the_models_endpoint(page, server):
+    open_app(page, server)
+    models = httpx.get(f"{server}/api/models").json()
+    specs = {p["name"]: p for p in models["models"][0]["parameters"]}
+    for name in SLIDERS:
+        slider = page.locator(f"input[type=range][name={name}]")
+        assert slider.count() == 1, name
+        spec = specs[name]
+        position = float(slider.input_value())
+        lo, hi = float(slider.get_attribute("min")), float(slider.get_attribute("max"))
+        if spec["log"]:
+            assert lo == pytest.approx(math.log10(spec["min"]))
+            assert hi == pytest.approx(math.log10(spec["max"]))
+            assert 10**position == pytest.approx(spec["default"], rel=0.02)
+        else:
+            assert (lo, hi) == pytest.approx((spec["min"], spec["max"]))
+        # labelled, with a numeric field showing the default and the unit
+        assert page.locator(f"label[for=slider-{name}]").count() == 1
+        assert float(page.locator(f"#value-{name}").input_value()) == pytest.approx(spec["default"])
+        unit = page.locator(f".param[data-name={name}] .unit").inner_text()
+        assert unit == (spec["unit"] or "–")
+    screenshot(page, "01-loaded")
+
+
+def test_keyboard_moves_a_log_slider_and_the_tr_curve(page, server):
+    open_app(page, server)
+    before = model_tr(page)
+    assert before and all(math.isfinite(y) for y in before)
+    slider = page.locator("input[type=range][name=k4]")
+    position_before = float(slider.input_value())
+    slider.focus()
+    for _ in range(20):
+        page.keyboard.press("ArrowRight")
+    after = wait_tr_change(page, before)
+    position = float(slider.input_value())
+    step = float(slider.get_attribute("step"))
+    # a log slider: the position is log10(k4 [N/m]); 20 key presses move it 20 steps
+    assert position - position_before == pytest.approx(20 * step, rel=1e-6)
+    assert float(page.locator("#value-k4").input_value()) == pytest.approx(10**position, rel=1e-5)
+    # a stiffer glove moves and changes the TR resonance peak
+    assert max(after) != pytest.approx(max(before), rel=1e-6)
+    # the number field drives the slider too (the slider snaps to its step)
+    page.fill("#value-k4", "1379")
+    page.locator("#value-k4").press("Enter")
+    assert float(slider.input_value()) == pytest.approx(math.log10(1379), abs=step / 2)
+
+
+def test_upload_then_sliders_move_tr_within_100_ms(page, server, spectrum_files):
+    require(server, "POST", "/api/datasets")
+    open_app(page, server)
+    upload_files(page, spectrum_files)
+    measured = page.evaluate(TRACE_Y, ["plot-transmissibility", "measured-mag"])
+    assert measured and len(measured) > 10
+    assert page.evaluate(TRACE_Y, ["plot-transmissibility", "impedance-mag"]), "impedance model"
+    screenshot(page, "02-uploaded")
+
+    before = model_tr(page)
+    page.locator("input[type=range][name=c4]").fill("1.2")  # c4 = 10**1.2 N*s/m
+    after = wait_tr_change(page, before)
+    assert float(page.locator("#value-c4").input_value()) == pytest.approx(10**1.2, rel=1e-5)
+    assert max(after) < max(before), "more glove damping lowers the TR resonance peak"
+
+    lo, hi = math.log10(1379) - 0.3, math.log10(1379) + 0.3
+    positions = [lo + (hi - lo) * i / 8 for i in range(9)]
+    times = page.evaluate(LATENCY, ["k4", positions])
+    print(f"slider-to-TR-redraw latency [ms]: {[round(t, 1) for t in times]}")
+    assert statistics.median(times) < 100, times
+
+
+def test_parse_error_is_shown_inline_with_line_and_column(page, server, tmp_path):
+    require(server, "POST", "/api/datasets")
+    bad = tmp_path / "broken_am.csv"
+    bad.write_text("frequency_hz,real,imag\n10,0.1,0.01\n20,oops,0.02\n")
+    open_app(page, server)
+    page.watch.expect_error("422")
+    page.set_input_files("input[name=file-apparent_mass]", str(bad))
+    error = page.locator("#error-apparent_mass")
+    error.wait_for(state="visible")
+    text = error.inner_text()
+    assert "broken_am.csv" in text
+    assert re.search(r"line\s+3", text), text
+    assert re.search(r"column\s+\S+", text), text
+    screenshot(page, "03-parse-error")
+
+
+def test_demo_data_hand_calibration_lowers_the_fit_error(page, server, spectrum_files):
+    require(server, "POST", "/api/calibrate/hand")
+    open_app(page, server)
+    upload_files(page, spectrum_files)
+    page.wait_for_function("document.getElementById('hand-fit-error').dataset.value")
+    before = shown_number(page, "#hand-fit-error")
+    k1_default = float(page.locator("#value-k1").input_value())
+    page.click("#calibrate-hand")
+    page.locator("#calibration-hand").wait_for(timeout=120_000)
+    page.wait_for_function(
+        "b => Number(document.getElementById('hand-fit-error').dataset.value) * 100 < b",
+        arg=before,
+    )
+    after = shown_number(page, "#hand-fit-error")
+    assert after < before
+    assert float(page.locator("#value-k1").input_value()) != pytest.approx(k1_default)
+    assert page.locator("#calibration-hand table.fitted tbody tr").count() >= 1
+    assert not page.locator("#reset-calibration").is_disabled()
+    screenshot(page, "04-calibrated")
+
+
+def test_diagnosis_shows_a_finding(page, server, spectrum_files):
+    require(server, "POST", "/api/diagnose")
+    open_app(page, server)
+    upload_files(page, spectrum_files)
+    page.click("#diagnose")
+    page.locator("#diagnosis-headline").wait_for(timeout=240_000)
+    assert page.locator("#diagnosis-headline").inner_text().strip()
+    assert page.locator("#diagnosis-progress").evaluate("p => p.value") == 1
+    if page.locator("#adopt-improved").is_visible():
+        page.click("#adopt-improved")
+        page.wait_for_function("document.querySelectorAll('input[name=extension]:checked').length")
+    screenshot(page, "05-diagnosed")
+
+
+def test_iso_card_matches_the_api(page, server, spectrum_files):
+    open_app(page, server)
+    upload_files(page, spectrum_files)
+    page.wait_for_function("document.getElementById('iso-model-trm').textContent !== '–'")
+    freq_hz = page.evaluate(
+        """() => Array.from(document.getElementById("plot-transmissibility").data
+                 .find((t) => t.uid === "model-mag").x)"""
+    )
+    reference = httpx.post(f"{server}/api/predict", json={"frequency_hz": freq_hz}).json()
+    reference = reference["iso10819"]
+    trm, trh = shown_number(page, "#iso-model-trm"), shown_number(page, "#iso-model-trh")
+    assert trm == pytest.approx(reference["tr_m"], rel=5e-3)
+    assert trh == pytest.approx(reference["tr_h"], rel=5e-3)
+    verdict = page.locator("#iso-model-verdict").inner_text()
+    assert verdict.startswith("pass") == (trm < 0.90 and trh < 0.60)
+    assert verdict.startswith("pass") == reference["anti_vibration"]
+    measured = page.locator("#iso-measured-verdict").inner_text()
+    assert measured.startswith(("pass", "fail")), measured
+
+
+def test_project_saves_and_opens_from_the_url(page, server, spectrum_files):
+    require(server, "POST", "/api/projects")
+    open_app(page, server)
+    upload_files(page, spectrum_files)
+    page.fill("#value-k1", "4321")
+    page.locator("#value-k1").press("Enter")
+    page.fill("#project-name", "e2e glove A")
+    page.click("#project-save")
+    page.wait_for_url(re.compile(r"\?project="))
+    url = page.url
+    other = page.context.new_page()
+    other.on("console", lambda m: m.type == "error" and page.watch.errors.append(m.text))
+    other.goto(url)
+    other.wait_for_selector("body[data-ready=true]")
+    assert float(other.locator("#value-k1").input_value()) == pytest.approx(4321)
+    assert other.locator("#project-name").input_value() == "e2e glove A"
+    for q in QUANTITIES:
+        assert (
+            other.locator(f"#dataset-{q}").input_value()
+            == page.locator(f"#dataset-{q}").input_value()
+        )
+    other.close()
+
+
+def test_downloads_csv_json_png(page, server, spectrum_files):
+    open_app(page, server)
+    upload_files(page, spectrum_files)
+    with page.expect_download() as info:
+        page.click("#download-csv")
+    text = Path(info.value.path()).read_text()
+    assert "series,quantity,frequency_hz,real,imag,magnitude,phase_deg" in text
+    assert "\nmeasured,transmissibility," in text and "\nmodel,apparent_mass," in text
+    with page.expect_download() as info:
+        page.click("#download-json")
+    assert '"prediction"' in Path(info.value.path()).read_text()
+    with page.expect_download() as info:
+        page.click("button.png[data-plot=plot-transmissibility]")
+    assert Path(info.value.path()).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_tablet_layout_screenshot(browser, server, spectrum_files):
+    context = browser.new_context(viewport={"width": 820, "height": 1180}, has_touch=True)
+    page = context.new_page()
+    errors = []
+    page.on("console", lambda m: m.type == "error" and errors.append(m.text))
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    try:
+        open_app(page, server)
+        upload_files(page, spectrum_files)
+        width = page.evaluate("document.documentElement.scrollWidth")
+        assert width <= 820, "no horizontal scrolling on a tablet"
+        screenshot(page, "06-tablet")
+        assert not errors
+    finally:
+        context.close()
