@@ -1,25 +1,93 @@
-"""``glovelab serve``: run the web application with uvicorn."""
+"""``glovelab serve``: prepare the database, then run the web application with uvicorn."""
 
 from __future__ import annotations
 
 import argparse
+import os
 
-__all__ = ["register", "run"]
+__all__ = ["logging_config", "register", "run"]
+
+
+def logging_config(level: str) -> dict:
+    """Return the logging configuration: JSON request lines, plain service messages."""
+    level = level.upper()
+    return {
+        "version": 1,
+        "disable_existing_loggers": False,
+        "formatters": {
+            "line": {"format": "%(message)s"},
+            "plain": {"format": "%(asctime)s %(levelname)s %(name)s: %(message)s"},
+        },
+        "handlers": {
+            "access": {
+                "class": "logging.StreamHandler",
+                "formatter": "line",
+                "stream": "ext://sys.stdout",
+            },
+            "default": {
+                "class": "logging.StreamHandler",
+                "formatter": "plain",
+                "stream": "ext://sys.stderr",
+            },
+        },  # fmt: skip
+        "loggers": {
+            "glovelab.access": {"handlers": ["access"], "level": level, "propagate": False},
+            "glovelab": {"handlers": ["default"], "level": level, "propagate": False},
+            "uvicorn": {"handlers": ["default"], "level": level, "propagate": False},
+            "uvicorn.access": {"handlers": [], "level": "WARNING", "propagate": False},
+        },
+    }
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``serve`` sub-command."""
-    parser = sub.add_parser("serve", help="start the web application and REST API")
-    parser.add_argument("--host", default="127.0.0.1", help="address to bind")
-    parser.add_argument("--port", type=int, default=8000, help="port to bind")
-    parser.add_argument("--workers", type=int, default=1, help="uvicorn worker processes")
+    parser = sub.add_parser(
+        "serve",
+        help="start the web application and REST API",
+        description="Start GloveLab. Configuration comes from GLOVELAB_* environment variables "
+        "(GLOVELAB_DATABASE_URL, GLOVELAB_API_TOKEN, ...); the options below override them.",
+    )
+    parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    parser.add_argument("--port", type=int, default=8000, help="port to bind (default 8000)")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="worker processes (default GLOVELAB_WORKERS, 1)"
+    )
+    parser.add_argument("--log-level", default=None, help="default GLOVELAB_LOG_LEVEL, info")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Start uvicorn on the FastAPI app."""
+    """Migrate and recover the database once, then start uvicorn's workers."""
+    import logging.config
+
     import uvicorn
 
-    uvicorn.run("app.web.main:create_app", factory=True, host=args.host, port=args.port,
-                workers=args.workers)
+    from app.store import Store
+    from app.web.main import PREPARED_ENV, prepare
+    from app.web.settings import get_settings
+
+    settings = get_settings()
+    workers = args.workers or settings.workers
+    if workers < 1:
+        raise ValueError(f"--workers {workers} must be at least 1")
+    if not 0 < args.port < 65536:
+        raise ValueError(f"--port {args.port} is not a TCP port")
+    log_config = logging_config(args.log_level or settings.log_level)
+    logging.config.dictConfig(log_config)
+    store = Store(settings.resolved_database_url())
+    try:
+        prepare(store, settings)
+    finally:
+        store.close()
+    os.environ[PREPARED_ENV] = "1"
+    uvicorn.run(
+        "app.web.main:create_app",
+        factory=True,
+        host=args.host,
+        port=args.port,
+        workers=workers,
+        log_config=log_config,
+        access_log=False,
+        timeout_graceful_shutdown=int(settings.shutdown_grace_s) + 10,
+    )
     return 0

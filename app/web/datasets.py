@@ -20,9 +20,7 @@ _LOG = logging.getLogger("glovelab")
 def check_points(n: int, field: str, max_points: int) -> None:
     """Raise ValueError naming `field` when it holds more than `max_points` values."""
     if n > max_points:
-        raise ValueError(
-            f"{field} has {n} values; the limit is {max_points} (GLOVELAB_MAX_POINTS)"
-        )
+        raise ValueError(f"{field} has {n} values; the limit is {max_points} (GLOVELAB_MAX_POINTS)")
 
 
 def spectrum_from_json(body: DatasetJSON, max_points: int) -> tuple[Spectrum, list[str]]:

@@ -30,6 +30,8 @@ __all__ = ["PREPARED_ENV", "create_app", "prepare"]
 PREPARED_ENV = "GLOVELAB_PREPARED"
 _ACCESS = logging.getLogger("glovelab.access")
 _LOG = logging.getLogger("glovelab")
+#: Allowance for multipart framing and form fields around an uploaded file [B].
+_MULTIPART_SLACK = 64 * 1024
 
 
 def prepare(store: Store, settings: Settings, recover: bool = True) -> None:
@@ -42,7 +44,12 @@ def prepare(store: Store, settings: Settings, recover: bool = True) -> None:
         if failed:
             _LOG.warning("marked %d unfinished job(s) from a previous run failed", failed)
     if settings.load_demo:
-        seed_demo(store)
+        try:
+            seed_demo(store)
+        except ModuleNotFoundError as exc:  # until the data branch brings app.demo
+            if exc.name != "app.demo":
+                raise
+            _LOG.warning("no bundled demo data in this build (app.demo missing)")
 
 
 def _settings_of(app: FastAPI) -> Settings:
@@ -81,20 +88,21 @@ class _RequestLog:
             if message["type"] == "http.response.start":
                 status["code"] = message["status"]
                 ms = (time.perf_counter() - start) * 1e3
-                headers = [*message.get("headers", []), (b"server-timing", f"app;dur={ms:.3f}".encode())]
+                headers = [
+                    *message.get("headers", []),
+                    (b"server-timing", f"app;dur={ms:.3f}".encode()),
+                ]
                 message = {**message, "headers": headers}
             await send(message)
 
         try:
             length = dict(scope["headers"]).get(b"content-length", b"0")
-            if length.isdigit() and int(length) > self.max_bytes:
-                limit_mb = self.max_bytes / 2**20
-                response = JSONResponse(
-                    {"detail": f"request body of {int(length)} bytes exceeds the upload limit of "
-                     f"{self.max_bytes} bytes ({limit_mb:.3g} MB, GLOVELAB_MAX_UPLOAD_BYTES)"},
-                    status_code=413,
+            if length.isdigit() and int(length) > self.max_bytes + _MULTIPART_SLACK:
+                detail = (
+                    f"request body of {int(length)} bytes exceeds the upload limit of "
+                    f"{self.max_bytes} bytes (GLOVELAB_MAX_UPLOAD_BYTES)"
                 )
-                await response(scope, receive, send_timed)
+                await JSONResponse({"detail": detail}, status_code=413)(scope, receive, send_timed)
             else:
                 await self.app(scope, receive, send_timed)
         finally:
@@ -144,7 +152,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         "anti-vibration glove materials (REST API for lab scripts).",
         lifespan=_lifespan,
         dependencies=[Depends(authorize)],
-        max_body_size=config.max_upload_bytes + 64 * 1024,
+        max_body_size=config.max_upload_bytes + _MULTIPART_SLACK,
         responses={422: {"description": "Invalid input (names the field, file, line, column)"}},
     )
     if settings is not None:
@@ -154,6 +162,5 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(Exception, _unexpected)
     _include_routers(app)
     app.mount("/static", StaticFiles(directory=resources.static_dir()), name="static")
-    app.add_middleware(_RequestLog, max_bytes=config.max_upload_bytes + 64 * 1024)
+    app.add_middleware(_RequestLog, max_bytes=config.max_upload_bytes)
     return app
-

@@ -12,7 +12,9 @@ from app.physics import GLOVE_PARAMETERS, Model, ParameterTable, paper_model
 
 __all__ = ["ExtensionSpec", "extensions", "model_info", "model_with"]
 
-_PAPER_TITLE = "Paper model: 2-DOF hand (palm, rotating fingers) with palm tissue, Kelvin-Voigt glove"
+_PAPER_TITLE = (
+    "Paper model: 2-DOF hand (palm, rotating fingers) with palm tissue, Kelvin-Voigt glove"
+)
 
 
 @dataclass(frozen=True)
@@ -87,12 +89,21 @@ def _parameters(table: ParameterTable, group) -> list[dict]:
     ]
 
 
+def _base_group(name: str) -> str:
+    return "glove" if name in GLOVE_PARAMETERS else "hand"
+
+
 def model_info() -> dict:
     """Return the ``GET /api/models`` object."""
     base = paper_model()
-    group = lambda name: "glove" if name in GLOVE_PARAMETERS else "hand"  # noqa: E731
     return {
-        "models": [{"name": base.name, "title": _PAPER_TITLE, "parameters": _parameters(base.params, group)}],
+        "models": [
+            {
+                "name": base.name,
+                "title": _PAPER_TITLE,
+                "parameters": _parameters(base.params, _base_group),
+            }
+        ],
         "extensions": [
             {
                 "name": e.name,

@@ -179,9 +179,7 @@ def load_demo(store: StoreDep) -> dict:
 
 
 @router.get("/api/datasets", response_model=DatasetList)
-def list_datasets(
-    store: StoreDep, quantity: Annotated[Quantity | None, Query()] = None
-) -> dict:
+def list_datasets(store: StoreDep, quantity: Annotated[Quantity | None, Query()] = None) -> dict:
     """Return every stored dataset's summary, oldest first (optionally one quantity)."""
     return {"datasets": [summary(r) for r in store.list_datasets(quantity)]}
 
