@@ -10,14 +10,18 @@ import pytest
 SCREENSHOTS = Path(__file__).resolve().parents[2] / "artifacts" / "screenshots"
 
 
-def require(server: str, method: str, path: str) -> None:
-    """Skip the calling test while the api branch lacks the endpoint (never fake it)."""
-    response = httpx.request(method, f"{server}{path}", json={} if method != "GET" else None)
-    missing = response.status_code == 405 or (
+def require(server: str, method: str, path: str, body: dict | None = None) -> None:
+    """Skip the calling test while the api branch lacks the endpoint (never fake it).
+
+    A missing route answers 404 "Not Found" or 405; a route whose core module is not merged yet
+    answers 503. `body` must get past validation to reach that check.
+    """
+    response = httpx.request(method, f"{server}{path}", json=body if method != "GET" else None)
+    missing = response.status_code in (405, 503) or (
         response.status_code == 404 and response.json().get("detail") == "Not Found"
     )
     if missing:
-        pytest.skip(f"needs {method} {path} from the api branch")
+        pytest.skip(f"needs {method} {path} from the api branch: {response.text[:200]}")
 
 
 def open_app(page, server: str, query: str = "") -> None:

@@ -187,11 +187,21 @@ def test_demo_data_hand_calibration_lowers_the_fit_error(page, server, spectrum_
 
 
 def test_diagnosis_shows_a_finding(page, server, spectrum_files):
-    require(server, "POST", "/api/diagnose")
+    require(
+        server,
+        "POST",
+        "/api/diagnose",
+        {"datasets": {"apparent_mass": "x", "dynamic_stiffness": "y"}},
+    )
     open_app(page, server)
     upload_files(page, spectrum_files)
     page.click("#diagnose")
-    page.locator("#diagnosis-headline").wait_for(timeout=240_000)
+    page.wait_for_function(
+        """() => document.getElementById("diagnosis-headline")
+                 || document.getElementById("diagnosis-stage").textContent === "failed" """,
+        timeout=240_000,
+    )
+    assert page.locator("#diagnosis-headline").count(), page.locator("#status").inner_text()
     assert page.locator("#diagnosis-headline").inner_text().strip()
     assert page.locator("#diagnosis-progress").evaluate("p => p.value") == 1
     if page.locator("#adopt-improved").is_visible():
