@@ -355,7 +355,9 @@ function renderCalibration() {
     section.id = `calibration-${which}`;
     const h = document.createElement("h3");
     const fit = result.fit || {};
-    h.textContent = `${which === "hand" ? "Hand" : "Glove"} fit: RMS relative error ${percent(fit.rms_relative_error)}`;
+    const bands = Object.values(fit.band_hz || {});
+    const band = bands.length ? ` over ${formatValue(bands[0][0], 3)}–${formatValue(bands[0][1], 4)} Hz` : "";
+    h.textContent = `${which === "hand" ? "Hand" : "Glove"} fit${band}: RMS relative error ${percent(fit.rms_relative_error)}`;
     section.append(h);
     const table = document.createElement("table");
     table.className = "fitted";

@@ -10,6 +10,8 @@ export const LABELS = {
   dynamic_stiffness: { title: "dynamic stiffness", symbol: "|K<sub>g</sub>| [N/m]", unit: "N/m", logY: true },
 };
 
+const MAX_MARKERS = 120; // more measured points than this are drawn as a line only (fast redraws)
+
 const STYLE = {
   model: { name: "model", color: "#1f5fbf", dash: "solid", width: 2.5 },
   measured: { name: "measured", color: "#444444", dash: "solid", width: 1.5, markers: true },
@@ -36,7 +38,8 @@ export const PLOT_CONFIG = {
 /** Magnitude and phase traces of one complex series ({real, imag, magnitude, phase_deg}). */
 function seriesTraces(key, freq, series) {
   const s = STYLE[key];
-  const mode = s.markers ? "lines+markers" : "lines";
+  const markers = s.markers && freq.length <= MAX_MARKERS;
+  const mode = markers ? "lines+markers" : "lines";
   const common = {
     type: "scatter",
     mode,
@@ -45,7 +48,7 @@ function seriesTraces(key, freq, series) {
     line: { color: s.color, dash: s.dash, width: s.width },
     hovertemplate: `${s.name}<br>%{x:.4g} Hz: %{y:.4g}<extra></extra>`,
   };
-  if (s.markers) common.marker = { size: 3, color: s.color };
+  if (markers) common.marker = { size: 3, color: s.color };
   return [
     { ...common, uid: `${key}-mag`, name: s.name, y: series.magnitude, xaxis: "x", yaxis: "y" },
     {
@@ -67,6 +70,7 @@ function layout(quantity, bands) {
     type: label.logY ? "log" : "linear",
     title: { text: label.symbol, standoff: 4 },
     exponentformat: "power",
+    nticks: 6,
   };
   if (!label.logY) yaxis.rangemode = "tozero";
   const shapes = [];

@@ -30,12 +30,8 @@ ROOT = Path(__file__).resolve().parents[2]
 #: Parameters of the synthetic "measured" hand and glove (Table 2 values moved by 10-40 %).
 TRUTH = {"k1": 3100.0, "c1": 13.0, "m1": 0.33, "kr3": 6.5, "k4": 1900.0, "c4": 3.1}
 
-#: Demo files the data helper ships in data/ (used when present, else synthetic files are written).
-DEMO_FILES = {
-    "apparent_mass": "demo_apparent_mass.csv",
-    "dynamic_stiffness": "demo_dynamic_stiffness.csv",
-    "transmissibility": "demo_transmissibility.csv",
-}
+#: Demo files the data branch ships in data/ (used when present, else synthetic files are written).
+DEMO_FILES = {q: f"{q}.csv" for q in ("apparent_mass", "dynamic_stiffness", "transmissibility")}
 
 sync_api = pytest.importorskip("playwright.sync_api")
 

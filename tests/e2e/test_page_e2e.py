@@ -182,8 +182,38 @@ def test_demo_data_hand_calibration_lowers_the_fit_error(page, server, spectrum_
     assert after < before
     assert float(page.locator("#value-k1").input_value()) != pytest.approx(k1_default)
     assert page.locator("#calibration-hand table.fitted tbody tr").count() >= 1
-    assert not page.locator("#reset-calibration").is_disabled()
+    k1_fitted = float(page.locator("#value-k1").input_value())
+    # the glove too, from the dynamic stiffness
+    page.wait_for_function("document.getElementById('glove-fit-error').dataset.value")
+    glove_before = shown_number(page, "#glove-fit-error")
+    page.click("#calibrate-glove")
+    page.locator("#calibration-glove").wait_for(timeout=120_000)
+    page.wait_for_function(
+        "b => Number(document.getElementById('glove-fit-error').dataset.value) * 100 < b",
+        arg=glove_before,
+    )
+    assert shown_number(page, "#glove-fit-error") < glove_before
     screenshot(page, "04-calibrated")
+    # reset to defaults, then back to the last calibration
+    page.click("#reset-defaults")
+    assert float(page.locator("#value-k1").input_value()) == pytest.approx(k1_default)
+    page.click("#reset-calibration")
+    assert float(page.locator("#value-k1").input_value()) == pytest.approx(k1_fitted)
+
+
+def test_load_demo_data_button(page, server):
+    pytest.importorskip("app.demo", reason="needs the demo datasets of the data branch")
+    open_app(page, server)
+    page.click("#load-demo")
+    for q in QUANTITIES:
+        page.wait_for_function(
+            "([d, u]) => (document.getElementById(d).data || []).some((t) => t.uid === u)",
+            arg=[f"plot-{q}", "measured-mag"],
+        )
+        assert page.locator(f"#dataset-{q}").input_value()
+        assert "points" in page.locator(f"#summary-{q}").inner_text()
+    assert page.locator("#iso-measured-verdict").inner_text().startswith(("pass", "fail"))
+    screenshot(page, "07-demo")
 
 
 def test_diagnosis_shows_a_finding(page, server, spectrum_files):
