@@ -361,7 +361,9 @@ function renderCalibration() {
     section.append(h);
     const table = document.createElement("table");
     table.className = "fitted";
-    table.innerHTML = "<thead><tr><th scope='col'>parameter</th><th scope='col'>value</th><th scope='col'>95 % interval</th><th scope='col'></th></tr></thead>";
+    table.innerHTML =
+      "<thead><tr><th scope='col'>parameter</th><th scope='col'>value</th>" +
+      "<th scope='col'>95 % interval</th></tr></thead>";
     const body = document.createElement("tbody");
     for (const [name, p] of Object.entries(result.parameters || {})) {
       if (!p.free) continue;
@@ -372,7 +374,16 @@ function renderCalibration() {
       const flags = [];
       if (p.at_bound) flags.push("at bound");
       if (p.identifiable === false) flags.push("not identifiable");
-      for (const text of [name, `${formatValue(p.value)} ${unit}`, ci, flags.join(", ")]) {
+      const nameCell = document.createElement("td");
+      nameCell.textContent = name;
+      if (flags.length) {
+        const flag = document.createElement("span");
+        flag.className = "flag";
+        flag.textContent = flags.join(", ");
+        nameCell.append(flag);
+      }
+      row.append(nameCell);
+      for (const text of [`${formatValue(p.value)} ${unit}`, ci]) {
         const td = document.createElement("td");
         td.textContent = text;
         row.append(td);

@@ -31,7 +31,8 @@ const KIND_SHORT = { magnitude_under: "model low", magnitude_over: "model high",
 export const PLOT_CONFIG = {
   responsive: true,
   displaylogo: false,
-  modeBarButtonsToRemove: ["select2d", "lasso2d", "sendDataToCloud"],
+  modeBarButtonsToRemove: ["select2d", "lasso2d", "zoomIn2d", "zoomOut2d", "toggleSpikelines",
+    "hoverClosestCartesian", "hoverCompareCartesian"],
   toImageButtonOptions: { format: "png", width: 1100, height: 650, scale: 1 },
 };
 
@@ -70,8 +71,8 @@ function layout(quantity, bands) {
     type: label.logY ? "log" : "linear",
     title: { text: label.symbol, standoff: 4 },
     exponentformat: "power",
-    nticks: 6,
   };
+  if (label.logY) yaxis.dtick = "D2"; // label 1, 2 and 5 of each decade, not every digit
   if (!label.logY) yaxis.rangemode = "tozero";
   const shapes = [];
   const annotations = [];
@@ -103,10 +104,10 @@ function layout(quantity, bands) {
     });
   }
   return {
-    margin: { l: 64, r: 12, t: 8, b: 44 },
-    height: 380,
+    margin: { l: 64, r: 12, t: 24, b: 76 },
+    height: 420,
     showlegend: true,
-    legend: { orientation: "h", x: 0, y: 1.02, yanchor: "bottom", font: { size: 11 } },
+    legend: { orientation: "h", x: 0, y: -0.16, yanchor: "top", font: { size: 11 } },
     xaxis: { type: "log", anchor: "y", matches: "x2", showticklabels: false, showgrid: true },
     yaxis,
     xaxis2: { type: "log", anchor: "y2", title: { text: "frequency [Hz]", standoff: 2 } },
