@@ -43,7 +43,7 @@ def spectrum_from_json(body: DatasetJSON, max_points: int) -> tuple[Spectrum, li
     else:
         if np.any(a["magnitude"] < 0):
             i = int(np.flatnonzero(a["magnitude"] < 0)[0])
-            raise ValueError(f"magnitude[{i}] = {a['magnitude'][i]!r} is negative")
+            raise ValueError(f"magnitude[{i}] = {float(a['magnitude'][i])!r} is negative")
         values = a["magnitude"] * np.exp(1j * np.deg2rad(a["phase_deg"]))
     warnings = []
     order = np.argsort(f, kind="stable")
@@ -53,7 +53,9 @@ def spectrum_from_json(body: DatasetJSON, max_points: int) -> tuple[Spectrum, li
     dup = np.flatnonzero(np.diff(fs) == 0)
     if dup.size:
         i, j = sorted(order[dup[0] : dup[0] + 2])
-        raise ValueError(f"frequency_hz[{j}] = {fs[dup[0]]!r} Hz duplicates frequency_hz[{i}]")
+        raise ValueError(
+            f"frequency_hz[{j}] = {float(fs[dup[0]])!r} Hz duplicates frequency_hz[{i}]"
+        )
     spectrum = Spectrum(
         fs,
         values[order],

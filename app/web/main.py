@@ -11,6 +11,8 @@ import time
 from contextlib import asynccontextmanager
 
 from fastapi import Depends, FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
@@ -120,6 +122,12 @@ def _format_error(request: Request, exc: SpectrumFormatError) -> JSONResponse:
     return JSONResponse(body, status_code=422)
 
 
+def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+    # The offending input is not echoed: it may be uploaded content, or NaN (not JSON).
+    errors = [{k: v for k, v in e.items() if k != "input"} for e in exc.errors()]
+    return JSONResponse({"detail": jsonable_encoder(errors)}, status_code=422)
+
+
 def _value_error(request: Request, exc: ValueError) -> JSONResponse:
     return JSONResponse({"detail": str(exc)}, status_code=422)
 
@@ -158,6 +166,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     if settings is not None:
         app.dependency_overrides[get_settings] = lambda: settings
     app.add_exception_handler(SpectrumFormatError, _format_error)
+    app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(ValueError, _value_error)
     app.add_exception_handler(Exception, _unexpected)
     _include_routers(app)

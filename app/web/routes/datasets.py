@@ -71,40 +71,47 @@ def _field_error(field: str, message: str, value=None) -> RequestValidationError
     )
 
 
-def _form_text(form, field: str, required: bool = False) -> str | None:
+def _form_text(form, field: str) -> str | None:
     value = form.get(field)
     if isinstance(value, UploadFile):
         raise _field_error(field, f"{field} must be a text field, not a file")
     if value is None or value == "":
-        if required:
-            raise _field_error(field, "Field required")
         return None
     if len(value) > 300:
         raise _field_error(field, f"{field} is longer than 300 characters")
     return value
 
 
-async def _from_form(request: Request, settings, store) -> dict:
-    form = await request.form(max_files=1, max_fields=20, max_part_size=settings.max_upload_bytes)
-    upload = form.get("file")
-    if not isinstance(upload, UploadFile):
-        raise _field_error("file", "Field required: send the file as multipart field 'file'")
-    quantity = _form_text(form, "quantity", required=True)
-    if quantity not in QUANTITIES:
-        raise _field_error("quantity", f"quantity must be one of {', '.join(QUANTITIES)}", quantity)
-    kind = _form_text(form, "kind") or "spectrum"
-    if kind not in ("spectrum", "time_history"):
-        raise _field_error("kind", "kind must be spectrum or time_history", kind)
-    content = await upload.read(settings.max_upload_bytes + 1)
+async def _read_form(request: Request, settings) -> tuple[dict, bytes, str]:
+    limits = {"max_files": 1, "max_fields": 20, "max_part_size": settings.max_upload_bytes}
+    async with request.form(**limits) as form:
+        upload = form.get("file")
+        if not isinstance(upload, UploadFile):
+            raise _field_error("file", "Field required: send the file as multipart field 'file'")
+        fields = {name: _form_text(form, name) for name in _FORM_FIELDS if name != "file"}
+        content = await upload.read(settings.max_upload_bytes + 1)
+        filename = upload.filename or "upload"
     if len(content) > settings.max_upload_bytes:
         raise HTTPException(
             413,
-            f"file {upload.filename!r} exceeds the upload limit of {settings.max_upload_bytes} "
+            f"file {filename!r} exceeds the upload limit of {settings.max_upload_bytes} "
             "bytes (GLOVELAB_MAX_UPLOAD_BYTES)",
         )
-    filename = upload.filename or "upload"
-    name = _form_text(form, "name") or filename
-    subject = _form_text(form, "subject")
+    return fields, content, filename
+
+
+async def _from_form(request: Request, settings, store) -> dict:
+    fields, content, filename = await _read_form(request, settings)
+    quantity = fields["quantity"]
+    if quantity is None:
+        raise _field_error("quantity", "Field required")
+    if quantity not in QUANTITIES:
+        raise _field_error("quantity", f"quantity must be one of {', '.join(QUANTITIES)}", quantity)
+    kind = fields["kind"] or "spectrum"
+    if kind not in ("spectrum", "time_history"):
+        raise _field_error("kind", "kind must be spectrum or time_history", kind)
+    name = fields["name"] or filename
+    subject = fields["subject"]
     if kind == "time_history":
         raise HTTPException(
             501, "time-history uploads need app.measure, which this build does not include yet"
@@ -158,7 +165,7 @@ async def upload_dataset(request: Request, settings: SettingsDep, store: StoreDe
     file, line and column.
     """
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
-    if ctype == "multipart/form-data":
+    if ctype in ("multipart/form-data", "application/x-www-form-urlencoded"):
         return await _from_form(request, settings, store)
     if ctype == "application/json":
         return await _from_json(request, settings, store)

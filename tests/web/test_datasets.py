@@ -1,0 +1,158 @@
+"""Dataset routes: uploads (file and JSON), listing, fetching, deleting, errors and limits."""
+
+import numpy as np
+import pytest
+from conftest import make_settings, model_spectrum, open_client, upload_json
+
+CSV = b"frequency_hz,real,imag\n10,0.30,-0.05\n20,0.25,-0.12\n40,0.05,-0.08\n"
+
+
+def post_file(client, content: bytes, quantity="apparent_mass", filename="am.csv", **form):
+    files = {"file": (filename, content, "text/csv")}
+    return client.post("/api/datasets", data={"quantity": quantity, **form}, files=files)
+
+
+def test_csv_upload_is_stored_with_its_arrays(client):
+    r = post_file(client, CSV, name="S3 palm", subject="S3")
+    assert r.status_code == 201, r.text
+    summary = r.json()
+    assert summary["name"] == "S3 palm" and summary["subject"] == "S3"
+    assert summary["quantity"] == "apparent_mass" and summary["unit"] == "kg"
+    assert (summary["n_points"], summary["f_min_hz"], summary["f_max_hz"]) == (3, 10.0, 40.0)
+    detail = client.get(f"/api/datasets/{summary['id']}").json()
+    assert detail["frequency_hz"] == [10.0, 20.0, 40.0]
+    assert detail["real"] == [0.30, 0.25, 0.05] and detail["imag"] == [-0.05, -0.12, -0.08]
+    assert detail["std"] is None and detail["coherence"] is None
+
+
+def test_original_bytes_are_kept(client):
+    summary = post_file(client, CSV).json()
+    assert client.app.state.store.original(summary["id"]) == ("am.csv", CSV)
+
+
+def test_json_upload_polar_equals_cartesian(client):
+    s = model_spectrum("dynamic_stiffness", np.linspace(5, 300, 40))
+    a = upload_json(client, s)
+    body = {
+        "quantity": "dynamic_stiffness",
+        "frequency_hz": s.freq_hz.tolist(),
+        "magnitude": np.abs(s.values).tolist(),
+        "phase_deg": np.angle(s.values, deg=True).tolist(),
+        "std": (0.01 * np.abs(s.values)).tolist(),
+    }
+    r = client.post("/api/datasets", json=body)
+    assert r.status_code == 201, r.text
+    da = client.get(f"/api/datasets/{a['id']}").json()
+    db = client.get(f"/api/datasets/{r.json()['id']}").json()
+    np.testing.assert_allclose(db["real"], da["real"], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(db["imag"], da["imag"], rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(db["std"], 0.01 * np.abs(s.values), rtol=1e-12)
+
+
+def test_json_upload_sorts_and_warns(client):
+    body = {"quantity": "transmissibility", "frequency_hz": [30, 10, 20],
+            "real": [3, 1, 2], "imag": [0, 0, 0]}  # fmt: skip
+    r = client.post("/api/datasets", json=body)
+    assert r.status_code == 201
+    assert "sorted" in r.json()["warnings"][0]
+    assert client.get(f"/api/datasets/{r.json()['id']}").json()["real"] == [1, 2, 3]
+
+
+def test_list_filters_by_quantity_and_delete(client):
+    a = post_file(client, CSV).json()
+    t = post_file(client, CSV, quantity="transmissibility").json()
+    assert [d["id"] for d in client.get("/api/datasets").json()["datasets"]] == [a["id"], t["id"]]
+    only = client.get("/api/datasets", params={"quantity": "transmissibility"}).json()
+    assert [d["id"] for d in only["datasets"]] == [t["id"]]
+    assert client.delete(f"/api/datasets/{a['id']}").status_code == 204
+    assert client.get(f"/api/datasets/{a['id']}").status_code == 404
+    r = client.delete(f"/api/datasets/{a['id']}")
+    assert r.status_code == 404 and a["id"] in r.json()["detail"]
+    assert client.get("/api/datasets", params={"quantity": "mass"}).status_code == 422
+
+
+@pytest.mark.parametrize(
+    ("body", "needle"),
+    [
+        ({"quantity": "apparent_mass", "frequency_hz": [1, 2], "real": [1, 2]}, "imag"),
+        ({"quantity": "apparent_mass", "frequency_hz": [1, 2], "real": [1], "imag": [1]},
+         "real has 1 values"),
+        ({"quantity": "apparent_mass", "frequency_hz": [1, 1], "real": [1, 2], "imag": [0, 0]},
+         "frequency_hz[1] = 1.0 Hz duplicates frequency_hz[0]"),
+        ({"quantity": "apparent_mass", "frequency_hz": [1, 2], "magnitude": [-1, 1],
+          "phase_deg": [0, 0]}, "magnitude[0]"),
+        ({"quantity": "apparent_mass", "frequency_hz": [1, 2], "real": [1, 2], "imag": [0, 0],
+          "magnitude": [1, 2], "phase_deg": [0, 0]}, "not both"),
+    ],
+)  # fmt: skip
+def test_json_upload_refusals_name_the_field(client, body, needle):
+    r = client.post("/api/datasets", json=body)
+    assert r.status_code == 422
+    assert needle in str(r.json()["detail"])
+    assert client.get("/api/datasets").json()["datasets"] == []
+
+
+@pytest.mark.parametrize(
+    ("body", "loc"),
+    [
+        ({"quantity": "mass", "frequency_hz": [1], "real": [1], "imag": [1]}, "quantity"),
+        ({"quantity": "apparent_mass", "frequency_hz": [-1], "real": [1], "imag": [1]},
+         "frequency_hz"),
+        ({"quantity": "apparent_mass", "frequency_hz": [1], "real": [1], "imag": [1], "x": 1},
+         "x"),
+    ],
+)  # fmt: skip
+def test_json_schema_errors_give_the_location(client, body, loc):
+    r = client.post("/api/datasets", json=body)
+    assert r.status_code == 422
+    assert any(loc in err["loc"] for err in r.json()["detail"])
+
+
+def test_nan_in_json_is_refused(client):
+    raw = b'{"quantity": "apparent_mass", "frequency_hz": [1, 2], "real": [NaN, 1], "imag": [0, 0]}'
+    r = client.post("/api/datasets", content=raw, headers={"content-type": "application/json"})
+    assert r.status_code == 422
+    assert ["body", "real", 0] in [err["loc"] for err in r.json()["detail"]]
+
+
+def test_bad_file_is_refused_with_its_location(client):
+    bad = b"frequency_hz,real,imag\n10,0.3,-0.05\n20,abc,-0.1\n"
+    r = post_file(client, bad, filename="bad.csv")
+    assert r.status_code == 422
+    detail = r.json()["detail"]
+    assert "bad.csv" in detail or "abc" in detail
+    assert client.get("/api/datasets").json()["datasets"] == []
+
+
+def test_bad_form_fields(client):
+    assert post_file(client, CSV, quantity="mass").status_code == 422
+    r = client.post("/api/datasets", data={"quantity": "apparent_mass"})
+    assert r.status_code == 422 and ["body", "file"] in [e["loc"] for e in r.json()["detail"]]
+    r = client.post("/api/datasets", content=b"x", headers={"content-type": "text/plain"})
+    assert r.status_code == 415
+    assert post_file(client, CSV, kind="audio").status_code == 422
+
+
+def test_upload_size_limit(tmp_path):
+    settings = make_settings(tmp_path, max_upload_bytes=1000)
+    with open_client(settings) as client:
+        big = CSV + b"# padding\n" * 200
+        r = post_file(client, big)
+        assert r.status_code == 413 and "1000 bytes" in r.json()["detail"]
+        huge = b"#" * 100_000
+        r = post_file(client, huge)
+        assert r.status_code == 413 and "GLOVELAB_MAX_UPLOAD_BYTES" in r.json()["detail"]
+        assert post_file(client, CSV).status_code == 201
+        assert len(client.get("/api/datasets").json()["datasets"]) == 1
+
+
+def test_array_length_limit(tmp_path):
+    with open_client(make_settings(tmp_path, max_points=10)) as client:
+        f = np.arange(1, 12, dtype=float)
+        body = {"quantity": "apparent_mass", "frequency_hz": f.tolist(),
+                "real": f.tolist(), "imag": f.tolist()}  # fmt: skip
+        r = client.post("/api/datasets", json=body)
+        assert r.status_code == 422 and "limit is 10" in r.json()["detail"]
+        rows = b"".join(f"{x},1,0\n".encode() for x in f)
+        r = post_file(client, b"frequency_hz,real,imag\n" + rows)
+        assert r.status_code == 422 and "GLOVELAB_MAX_POINTS" in r.json()["detail"]

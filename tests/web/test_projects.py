@@ -1,0 +1,36 @@
+"""Project routes: save, list, load, replace, delete."""
+
+import numpy as np
+from conftest import model_spectrum, upload_json
+
+
+def test_project_round_trip(client):
+    dataset = upload_json(client, model_spectrum("apparent_mass", np.linspace(5, 300, 20)))
+    body = {"name": "glove A", "datasets": {"apparent_mass": dataset["id"]},
+            "parameters": {"k4": 1500.0}, "extensions": [], "results": {"note": [1, 2]}}  # fmt: skip
+    r = client.post("/api/projects", json=body)
+    assert r.status_code == 201, r.text
+    project = r.json()
+    assert {k: project[k] for k in body} == body
+    assert client.get(f"/api/projects/{project['id']}").json() == project
+    changed = {**body, "name": "glove A, refit", "parameters": {"k4": 1600.0}}
+    r = client.put(f"/api/projects/{project['id']}", json=changed)
+    assert r.status_code == 200 and r.json()["name"] == "glove A, refit"
+    assert r.json()["updated"] >= project["updated"] and r.json()["created"] == project["created"]
+    second = client.post("/api/projects", json={"name": "B"}).json()
+    listed = [p["id"] for p in client.get("/api/projects").json()["projects"]]
+    assert listed == [second["id"], project["id"]]
+    assert client.delete(f"/api/projects/{project['id']}").status_code == 204
+    assert client.get(f"/api/projects/{project['id']}").status_code == 404
+    assert client.delete(f"/api/projects/{project['id']}").status_code == 404
+    assert client.put(f"/api/projects/{project['id']}", json=body).status_code == 404
+
+
+def test_project_refusals(client):
+    r = client.post("/api/projects", json={"name": "x", "datasets": {"apparent_mass": "gone"}})
+    assert r.status_code == 422 and "datasets.apparent_mass" in r.json()["detail"]
+    r = client.post("/api/projects", json={"name": ""})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "name"]
+    r = client.post("/api/projects", json={"name": "x", "datasets": {"mass": "a"}})
+    assert r.status_code == 422
+    assert client.get("/api/projects").json()["projects"] == []
