@@ -6,8 +6,13 @@ from conftest import model_spectrum, upload_json
 
 def test_project_round_trip(client):
     dataset = upload_json(client, model_spectrum("apparent_mass", np.linspace(5, 300, 20)))
-    body = {"name": "glove A", "datasets": {"apparent_mass": dataset["id"]},
-            "parameters": {"k4": 1500.0}, "extensions": [], "results": {"note": [1, 2]}}  # fmt: skip
+    body = {
+        "name": "glove A",
+        "datasets": {"apparent_mass": dataset["id"]},
+        "parameters": {"k4": 1500.0},
+        "extensions": [],
+        "results": {"note": [1, 2]},
+    }
     r = client.post("/api/projects", json=body)
     assert r.status_code == 201, r.text
     project = r.json()

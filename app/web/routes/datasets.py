@@ -53,7 +53,7 @@ _UPLOAD_BODY = {
                 },
                 "encoding": {"file": {"contentType": "text/csv, application/json, */*"}},
             },
-            "application/json": {"schema": {"$ref": "#/components/schemas/DatasetJSON"}},
+            "application/json": {"schema": DatasetJSON.model_json_schema()},
         },
     }
 }

@@ -1,0 +1,106 @@
+"""Background jobs: progress in the database, results, failures, shutdown and restart."""
+
+import threading
+import time
+
+import pytest
+from conftest import open_client
+
+from app.store import Store
+from app.web.jobs import JobRunner
+
+
+def wait_for(store, job_id, status, timeout=10.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        job = store.get_job(job_id)
+        if job.status in status:
+            return job
+        time.sleep(0.01)
+    raise AssertionError(f"job {job_id} still {store.get_job(job_id).status}")
+
+
+@pytest.fixture
+def store(tmp_path):
+    s = Store(f"sqlite:///{tmp_path / 'jobs.db'}")
+    s.migrate()
+    yield s
+    s.close()
+
+
+def test_progress_and_result_are_stored(store):
+    runner = JobRunner(store, workers=1)
+    seen = threading.Event()
+    release = threading.Event()
+
+    def job(progress):
+        progress(0.5, "half way")
+        seen.set()
+        release.wait(5)
+        return {"answer": 42.0, "bad": float("nan")}
+
+    record = runner.submit("test", {"x": 1}, job)
+    assert seen.wait(5)
+    running = store.get_job(record.id)
+    assert (running.status, running.progress, running.stage) == ("running", 0.5, "half way")
+    release.set()
+    done = wait_for(store, record.id, {"done"})
+    assert done.result == {"answer": 42.0, "bad": None} and done.progress == 1.0
+    assert done.request == {"x": 1}
+    runner.shutdown(1.0)
+
+
+def test_value_error_fails_the_job_with_its_message(store):
+    runner = JobRunner(store, workers=1)
+
+    def job(progress):
+        raise ValueError("dynamic_stiffness covers only 5-100 Hz")
+
+    record = runner.submit("test", {}, job)
+    failed = wait_for(store, record.id, {"failed"})
+    assert failed.error == "dynamic_stiffness covers only 5-100 Hz"
+    runner.shutdown(1.0)
+
+
+def test_shutdown_fails_running_and_queued_jobs(store):
+    runner = JobRunner(store, workers=1)
+    started = threading.Event()
+
+    def slow(progress):
+        started.set()
+        while True:  # reports progress until the shutdown stops it
+            progress(0.1, "working")
+            time.sleep(0.01)
+
+    first = runner.submit("test", {}, slow)
+    queued = runner.submit("test", {}, slow)
+    assert started.wait(5)
+    runner.shutdown(grace_s=0.2)
+    assert "while the job was running" in store.get_job(first.id).error
+    assert "before the job started" in store.get_job(queued.id).error
+    assert store.get_job(queued.id).status == "failed"
+    with pytest.raises(RuntimeError, match="shutting down"):
+        runner.submit("test", {}, slow)
+
+
+def test_shutdown_lets_a_short_job_finish(store):
+    runner = JobRunner(store, workers=1)
+    record = runner.submit("test", {}, lambda progress: (time.sleep(0.2), {"ok": True})[1])
+    runner.shutdown(grace_s=5.0)
+    assert store.get_job(record.id).status == "done"
+
+
+def test_restart_marks_unfinished_jobs_failed(settings):
+    with open_client(settings) as client:
+        store = client.app.state.store
+        orphan = store.create_job("diagnose", {})  # queued, never run: the server then dies
+        store.update_job(orphan.id, status="running", progress=0.3, stage="refitting")
+    with open_client(settings) as client:
+        job = client.get(f"/api/jobs/{orphan.id}").json()
+        assert job["status"] == "failed" and "restarted" in job["error"]
+        assert job["progress"] == 0.3
+
+
+def test_unknown_job(client):
+    r = client.get("/api/jobs/nope")
+    assert r.status_code == 404 and "nope" in r.json()["detail"]
