@@ -11,7 +11,7 @@ from scipy.stats import qmc
 from app.physics import QUANTITIES, Model, Spectrum, kelvin_voigt
 
 from .objectives import OBJECTIVES, residual_scale
-from .problem import PREDICTORS, Block, Problem, Space
+from .problem import PREDICTORS, Block, Problem, Space, batched_lm
 from .result import CalibrationResult
 from .uncertainty import assess
 
@@ -39,6 +39,10 @@ DEFAULT_BAND_HZ: tuple[float, float] = (20.0, 200.0)
 _SAME_COST = 1e-6
 #: Candidate starts screened per local optimisation allowed.
 _SCREEN_PER_START = 32
+#: Screened candidates carried into the batched refinement, per start.
+_REFINE_PER_START = 2
+#: Batched Levenberg-Marquardt iterations before the exact local solver.
+_REFINE_ITERATIONS = 6
 #: Local-solver tolerances (ftol, xtol, gtol of least_squares).
 _TOL = 1e-8
 #: Strongly correlated pair threshold for warnings.
@@ -161,6 +165,12 @@ def _start(model: Model, base: dict, explicit: Mapping, space: Space) -> np.ndar
     return np.clip(space.to_u(np.clip(x0, space.lo, space.hi)), space.lo_u, space.hi_u)
 
 
+def _start_region(space: Space, u0: np.ndarray, spread: float):
+    """Return the fit-space box of candidate starts: `spread` decades around the start."""
+    width = np.where(space.log, spread * np.log(10.0), spread / 2)
+    return np.maximum(space.lo_u, u0 - width), np.minimum(space.hi_u, u0 + width)
+
+
 def _local(problem: Problem, u0: np.ndarray):
     lo, hi = problem.space.lo_u, problem.space.hi_u
     sol = least_squares(
@@ -231,14 +241,18 @@ def calibrate(
     agree: int | None = 3,
     closed_form: bool = True,
     profile: str = "auto",
+    spread: float = 1.0,
 ) -> CalibrationResult:
     """Fit the free parameters of `model` to measured spectra.
 
     Bounded least squares in the fit space (log of most parameters) from several starts: the
-    given (or default) parameter values, then the best of ``32 * starts`` Latin-hypercube
-    candidates screened in batched model calls. The Jacobian is a forward difference taken in
-    one batched model call. The search stops early once `agree` starts reached the same best
-    cost. A Kelvin-Voigt glove fitted to its dynamic stiffness alone is solved in closed form.
+    given (or default) parameter values, then Latin-hypercube candidates within `spread`
+    decades of them (``32 * starts``, costed in one batched model call), the best
+    ``2 * starts`` of which are carried into their basins together by batched
+    Levenberg-Marquardt steps before the exact solver polishes them, best first. The Jacobian
+    is a forward difference taken in one batched model call. The search stops early once
+    `agree` starts reached the same best cost. A Kelvin-Voigt glove fitted to its dynamic
+    stiffness alone is solved in closed form.
 
     Parameters
     ----------
@@ -276,6 +290,10 @@ def calibrate(
     profile : str
         Profile-likelihood intervals: ``auto`` (where a parameter is at or its interval meets a
         bound), ``all`` or ``none``.
+    spread : float
+        Half-width of the region of candidate starts around the start, in decades for
+        logarithmic parameters (fraction of the bound range for the others); ``inf`` spreads
+        them over the whole bounds.
 
     Returns
     -------
@@ -286,6 +304,8 @@ def calibrate(
         raise ValueError(f"objective {objective!r} is not one of {', '.join(OBJECTIVES)}")
     if profile not in ("auto", "all", "none"):
         raise ValueError(f"profile {profile!r} is not one of auto, all, none")
+    if not spread > 0:
+        raise ValueError(f"spread = {spread!r} must be > 0 (decades around the start)")
     if isinstance(starts, bool) or not isinstance(starts, (int, np.integer)) or starts < 1:
         raise ValueError(f"starts = {starts!r} must be a positive integer")
     data = _check_data(data)
@@ -320,21 +340,23 @@ def calibrate(
     else:
         method = "multi_start"
         report(0.0, "screening starts")
-        candidates = [u0]
+        candidates = u0[None, :]
         if starts > 1:
+            lo, hi = _start_region(space, u0, spread)
             sampler = qmc.LatinHypercube(d=len(free), seed=np.random.default_rng(seed))
-            lhs = space.lo_u + sampler.random(_SCREEN_PER_START * starts) * (
-                space.hi_u - space.lo_u
-            )
+            lhs = lo + sampler.random(_SCREEN_PER_START * starts) * (hi - lo)
             order = np.argsort(problem.costs(lhs), kind="stable")
-            candidates += list(lhs[order[: starts - 1]])
+            candidates = np.vstack([candidates, lhs[order[: _REFINE_PER_START * starts - 1]]])
+        report(0.05, f"refining {len(candidates)} candidates")
+        refined, refined_cost = batched_lm(problem, candidates, _REFINE_ITERATIONS)
+        queue = refined[np.argsort(refined_cost, kind="stable")[:starts]]
         found = []
         need = min(agree or starts, starts)
-        for i, u_start in enumerate(candidates):
+        for i, u_start in enumerate(queue):
             found.append(_local(problem, u_start))
             best = min(c for _, c in found)
             n_best = sum(c <= best * (1 + _SAME_COST) + 1e-300 for _, c in found)
-            report(0.05 + 0.75 * (i + 1) / len(candidates), f"start {i + 1}/{len(candidates)}")
+            report(0.2 + 0.6 * (i + 1) / len(queue), f"start {i + 1}/{len(queue)}")
             if n_best >= need:
                 break
         n_starts = len(found)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -11,7 +11,7 @@ from app.physics import Model, apparent_mass, dynamic_stiffness, transmissibilit
 
 from .objectives import residuals
 
-__all__ = ["PREDICTORS", "Block", "Problem", "Space"]
+__all__ = ["PREDICTORS", "Block", "Problem", "Space", "batched_lm"]
 
 #: Model prediction function of each measurable quantity.
 PREDICTORS: dict[str, Callable] = {
@@ -126,6 +126,7 @@ class Problem:
     space: Space
     blocks: tuple
     objective: str
+    _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def n_residuals(self) -> int:
@@ -164,14 +165,79 @@ class Problem:
         return np.einsum("pm,pm->p", r, r)
 
     def fun(self, u) -> np.ndarray:
-        """Return the residual vector at one point ``(n,)``."""
-        return self.residuals(u[None, :])[0]
+        """Return the residual vector at one point ``(n,)``.
+
+        The same batched model call also evaluates the Jacobian there (it costs little more
+        than the point alone) and keeps it for `jac`, which the solver asks for next whenever
+        it accepts the point.
+        """
+        r, jac = self._fun_jac(u)
+        self._cache.clear()
+        self._cache[u.tobytes()] = jac
+        return r
 
     def jac(self, u) -> np.ndarray:
-        """Return the forward-difference Jacobian ``(m, n)`` from one batched model call."""
-        n = u.size
+        """Return the forward-difference Jacobian ``(m, n)`` (one batched model call)."""
+        cached = self._cache.get(np.asarray(u, dtype=float).tobytes())
+        return cached if cached is not None else self._fun_jac(u)[1]
+
+    def _fun_jac(self, u):
+        u = np.asarray(u, dtype=float)
         h = _STEP * np.maximum(1.0, np.abs(u))
         # step inward at the upper bound so that the model stays inside its valid range
         h = np.where(u + h > self.space.hi_u, -h, h)
         r = self.residuals(np.vstack([u, u + np.diag(h)]))
-        return ((r[1:] - r[0]) / h[:, None]).T if n else np.empty((r.shape[1], 0))
+        return r[0], ((r[1:] - r[0]) / h[:, None]).T
+
+
+def batched_lm(problem: Problem, u: np.ndarray, iterations: int) -> tuple[np.ndarray, np.ndarray]:
+    """Improve many starts at once by Levenberg-Marquardt steps clipped to the bounds.
+
+    Every iteration costs two batched model calls (the Jacobians of all starts, then the trial
+    points), whatever the number of starts: a cheap way to carry a whole population of
+    candidates into their basins before the exact local solver polishes the best of them.
+
+    Parameters
+    ----------
+    problem : Problem
+        The calibration problem.
+    u : ndarray
+        Starts in the fit space, shape ``(K, n)``.
+    iterations : int
+        Number of LM iterations.
+
+    Returns
+    -------
+    u : ndarray
+        Improved points ``(K, n)``.
+    cost : ndarray
+        Their sums of squared residuals ``(K,)``.
+    """
+    lo, hi = problem.space.lo_u, problem.space.hi_u
+    u = np.clip(np.array(u, dtype=float), lo, hi)
+    k, n = u.shape
+    damping = np.full(k, 1e-2)
+    eye = np.eye(n)
+    cost = None
+    for _ in range(iterations):
+        h = _STEP * np.maximum(1.0, np.abs(u))
+        h = np.where(u + h > hi, -h, h)
+        stacked = np.concatenate([u[:, None, :], u[:, None, :] + h[:, :, None] * eye], axis=1)
+        r = problem.residuals(stacked.reshape(-1, n)).reshape(k, n + 1, -1)
+        r0 = r[:, 0]
+        cost = np.einsum("km,km->k", r0, r0)
+        jac = (r[:, 1:] - r0[:, None]) / h[:, :, None]  # (K, n, m)
+        a = jac @ jac.transpose(0, 2, 1)
+        g = jac @ r0[:, :, None]
+        diag = np.einsum("kii->ki", a)
+        lhs = a + (damping[:, None] * np.maximum(diag, 1e-12))[:, :, None] * eye
+        step = -np.linalg.solve(lhs, g)[..., 0]
+        trial = np.clip(u + step, lo, hi)
+        trial_cost = problem.costs(trial)
+        better = trial_cost < cost
+        u[better] = trial[better]
+        cost = np.where(better, trial_cost, cost)
+        damping = np.where(better, np.maximum(damping / 3, 1e-7), np.minimum(damping * 4, 1e7))
+    if cost is None:
+        cost = problem.costs(u)
+    return u, cost

@@ -18,6 +18,11 @@ CHI2_95 = float(chi2.ppf(0.95, 1))
 IDENTIFIABLE_RATIO = 10.0
 #: Fraction of the fit-space range within which a value counts as on its bound.
 _AT_BOUND = 1e-4
+#: Precision of profile-likelihood interval ends, relative to the first step out (the Wald
+#: half-width, at most 0.5 in the fit space).
+_PROFILE_XTOL = 0.02
+#: Relative mismatch of the cost rise at a Wald end that calls for the profile likelihood.
+_WALD_MISMATCH = 0.25
 #: Relative singular-value floor of the Jacobian (directions below carry no information).
 _RCOND = 1e-12
 
@@ -57,42 +62,95 @@ def _covariance(jac: np.ndarray, s2: float) -> np.ndarray:
     return s2 * (vt.T / np.maximum(s, floor) ** 2) @ vt
 
 
-def _profile_cost(problem: Problem, u_best: np.ndarray, j: int, t: float) -> float:
-    """Return the best cost with fit coordinate ``j`` fixed at `t`, the others re-optimised."""
-    keep = np.arange(u_best.size) != j
+def _profile_cost(problem: Problem, start: np.ndarray, j: int, t: float):
+    """Return the best cost with fit coordinate ``j`` fixed at `t`, the others re-optimised.
+
+    Returns the cost and the re-optimised point (the warm start of the next evaluation).
+    """
+    keep = np.arange(start.size) != j
 
     def full(v):
-        u = u_best.copy()
+        u = start.copy()
         u[keep], u[j] = v, t
         return u
 
     if not keep.any():
-        return float(problem.costs(full(np.empty(0))[None, :])[0])
+        u = full(np.empty(0))
+        return float(problem.costs(u[None, :])[0]), u
     lo, hi = problem.space.lo_u[keep], problem.space.hi_u[keep]
-    v0 = np.clip(u_best[keep], lo, hi)
     sol = least_squares(
         lambda v: problem.fun(full(v)),
-        v0,
+        np.clip(start[keep], lo, hi),
         jac=lambda v: problem.jac(full(v))[:, keep],
         bounds=(lo, hi),
         method="trf",
-        ftol=1e-8,
-        xtol=1e-8,
-        gtol=1e-8,
-        max_nfev=50 * (keep.sum() + 1),
+        ftol=1e-6,
+        xtol=1e-6,
+        gtol=1e-6,
+        max_nfev=20 * (keep.sum() + 1),
     )
-    return 2.0 * float(sol.cost)
+    return 2.0 * float(sol.cost), full(sol.x)
 
 
-def _profile_end(problem, u_best, j, cost_best, threshold, bound) -> float:
-    """Return the fit coordinate where the profile crosses `threshold` going towards `bound`."""
+def _profile_end(problem, u_best, j, threshold, bound, first_step) -> float:
+    """Return the fit coordinate where the profile crosses `threshold` going towards `bound`.
+
+    Walks out from the optimum in tripling steps (each re-optimisation warm-started from the
+    previous one) until the cost exceeds the threshold or the bound is reached, then locates
+    the crossing by Brent's method inside the last step.
+    """
+    visited = [(float(u_best[j]), u_best)]
 
     def excess(t):
-        return _profile_cost(problem, u_best, j, t) - threshold
+        nearest = min(visited, key=lambda item: abs(item[0] - t))[1]
+        cost, u = _profile_cost(problem, nearest, j, t)
+        visited.append((t, u))
+        return cost - threshold
 
-    if excess(bound) <= 0:
-        return float(bound)
-    return float(brentq(excess, u_best[j], bound, xtol=1e-3, rtol=1e-6))
+    direction = np.sign(bound - u_best[j])
+    inner, step = float(u_best[j]), max(first_step, 1e-6)
+    while True:
+        outer = float(u_best[j] + direction * step)
+        if direction * (outer - bound) >= 0:
+            if excess(float(bound)) <= 0:
+                return float(bound)
+            outer = float(bound)
+            break
+        if excess(outer) > 0:
+            break
+        inner, step = outer, 3 * step
+    # the end to a fraction of the Wald half-width, or of its distance for a wide interval
+    xtol = _PROFILE_XTOL * max(first_step, 0.5 * abs(outer - u_best[j]))
+    return float(brentq(excess, inner, outer, xtol=xtol))
+
+
+def _nonlinear(problem, u_best, cost_best, s2, jac, usable) -> np.ndarray:
+    """Flag interval ends where the quadratic (Wald) approximation of the cost fails.
+
+    Among the `usable` parameters (Wald interval inside the bounds; the others are profiled
+    anyway and stay fixed here), the quadratic approximation says that moving along the
+    conditional-optimum direction ``cov[:, j] / sigma_j`` by 1.96 raises the cost by exactly
+    ``s2 chi2_{1,0.95}``. All such points are costed in one batched call; an end whose actual
+    rise differs from the prediction by more than `_WALD_MISMATCH` (relative) is flagged.
+    Returns a boolean array of shape ``(n, 2)`` (lower, upper end).
+    """
+    n = u_best.size
+    flags = np.zeros((n, 2), dtype=bool)
+    idx = np.flatnonzero(usable)
+    if s2 <= 0 or idx.size == 0:
+        return flags
+    cov = _covariance(jac[:, idx], s2)
+    sigma = np.sqrt(np.diag(cov))
+    delta = np.zeros((idx.size, n))
+    delta[:, idx] = (cov * (1.96 / sigma)).T  # row k: takes u_idx[k] to its Wald end
+    points = np.concatenate([u_best - delta, u_best + delta])
+    inside = np.all((points >= problem.space.lo_u) & (points <= problem.space.hi_u), axis=1)
+    off = ~inside
+    if inside.any():
+        rise = (problem.costs(points[inside]) - cost_best) / (s2 * CHI2_95)
+        off[inside] = np.abs(rise - 1.0) > _WALD_MISMATCH
+    flags[idx] = off.reshape(2, -1).T
+    return flags
 
 
 def assess(
@@ -103,9 +161,10 @@ def assess(
     The covariance in the fit space is ``s2 (J^T J)^-1`` with ``J`` the residual Jacobian and
     ``s2`` the residual variance (1 when the residuals are standardised by the measurement
     std). Intervals are Wald intervals ``u +- 1.96 sigma`` in the fit space (log space for most
-    parameters, so they are asymmetric in the parameter). Where a parameter sits on a bound or
-    its Wald interval meets one, that side comes from the profile likelihood: the point where
-    the re-optimised cost rises by ``s2 * chi2_{1,0.95}``.
+    parameters, so they are asymmetric in the parameter). Where a parameter sits on a bound,
+    its Wald interval meets one, or the cost at a Wald end does not rise as the quadratic
+    approximation predicts (`_nonlinear`), that side comes from the profile likelihood: the
+    point where the re-optimised cost rises by ``s2 * chi2_{1,0.95}``.
 
     Parameters
     ----------
@@ -122,7 +181,8 @@ def assess(
     """
     space = problem.space
     lo_u, hi_u = space.lo_u, space.hi_u
-    cov = _covariance(problem.jac(u_best), s2)
+    jac = problem.jac(u_best)
+    cov = _covariance(jac, s2)
     sigma_u = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(sigma_u, sigma_u)
@@ -132,16 +192,20 @@ def assess(
     at_lo, at_hi = u_best - lo_u <= tol, hi_u - u_best <= tol
     ends = np.column_stack([u_best - 1.96 * sigma_u, u_best + 1.96 * sigma_u])
     threshold = cost_best + s2 * CHI2_95
+    usable = ~(at_lo | at_hi) & (ends[:, 0] > lo_u) & (ends[:, 1] < hi_u)
+    nonlinear = _nonlinear(problem, u_best, cost_best, s2, jac, usable)
     profiled = []
     for j, name in enumerate(space.names):
         for side, bound, at in ((0, lo_u[j], at_lo[j]), (1, hi_u[j], at_hi[j])):
             meets = ends[j, side] <= bound if side == 0 else ends[j, side] >= bound
-            odd = at_lo[j] or at_hi[j] or meets
+            odd = at_lo[j] or at_hi[j] or meets or nonlinear[j, side]
             wanted = s2 > 0 and (profile == "all" or (profile == "auto" and odd))
             if at:
                 ends[j, side] = bound
             elif wanted:
-                ends[j, side] = _profile_end(problem, u_best, j, cost_best, threshold, bound)
+                ends[j, side] = _profile_end(
+                    problem, u_best, j, threshold, bound, min(1.96 * sigma_u[j], 0.5)
+                )
             if wanted and name not in profiled:
                 profiled.append(name)
     ends = np.clip(ends, lo_u[:, None], hi_u[:, None])
