@@ -211,7 +211,7 @@ def _kelvin_voigt_lstsq(problem: Problem) -> np.ndarray | None:
         (columns[n] * problem.base[n] for n in ("k4", "c4") if n not in problem.space.names),
         np.zeros_like(omega, dtype=complex),
     )
-    row = np.sqrt(b.weight) / (1.0 if b.scale is None else b.scale)
+    row = np.sqrt(b.weight) / (np.ones_like(omega) if b.scale is None else b.scale)
     a = np.column_stack([columns[n] for n in problem.space.names]) * row[:, None]
     rhs = (b.measured - fixed) * row
     x, *_ = np.linalg.lstsq(np.vstack([a.real, a.imag]), np.concatenate([rhs.real, rhs.imag]))

@@ -1,0 +1,217 @@
+"""``glovelab calibrate``: fit the hand or the glove model to measured spectra."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from app.calibrate import (
+    GLOVE_FREE,
+    HAND_FREE,
+    OBJECTIVES,
+    CalibrationResult,
+    calibrate,
+)
+from app.io import read_spectrum
+from app.physics import paper_model
+
+from ._common import add_parameter_options, parameter_help, parse_parameters
+
+__all__ = ["format_summary", "register", "run"]
+
+
+def _names(text: str, option: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise ValueError(f"{option} {text!r}: expected comma-separated parameter names")
+    return names
+
+
+def _bounds(items: list[str]) -> dict[str, tuple[float, float]]:
+    out = {}
+    for item in items:
+        name, sep, rest = item.partition("=")
+        lo, colon, hi = rest.partition(":")
+        try:
+            if not (sep and colon and name.strip()):
+                raise ValueError
+            out[name.strip()] = (float(lo), float(hi))
+        except ValueError:
+            raise ValueError(
+                f"--bound {item!r}: expected NAME=LO:HI, e.g. --bound k1=100:1e5"
+            ) from None
+    return out
+
+
+def _add_common(parser: argparse.ArgumentParser, default_free: tuple[str, ...]) -> None:
+    parser.add_argument(
+        "--band",
+        nargs=2,
+        type=float,
+        default=(20.0, 200.0),
+        metavar=("LO", "HI"),
+        help="fitting band [Hz] (default 20 200, as the paper)",
+    )
+    parser.add_argument(
+        "--objective",
+        choices=OBJECTIVES,
+        default="default",
+        help="default: relative complex residual (std-weighted when the file has std); "
+        "paper: the paper's eq. 7 / eq. 8",
+    )
+    parser.add_argument(
+        "--free",
+        metavar="NAMES",
+        help=f"comma-separated parameters to fit (default {','.join(default_free)})",
+    )
+    parser.add_argument(
+        "--fix", metavar="NAMES", help="comma-separated parameters to hold fixed, e.g. k2,c2"
+    )
+    parser.add_argument(
+        "--bound",
+        action="append",
+        default=[],
+        metavar="NAME=LO:HI",
+        help="override a parameter's bounds (repeatable)",
+    )
+    parser.add_argument("--starts", type=int, default=8, help="maximum local optimisations")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the candidate starts")
+    parser.add_argument(
+        "--paper-caps", action="store_true", help="cap k2 and c2 as the paper did (Table 2)"
+    )
+    parser.add_argument("--out", type=Path, metavar="FILE.json", help="write result.json here")
+    parser.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    add_parameter_options(parser)
+    parser.set_defaults(func=run, default_free=default_free)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``calibrate hand`` and ``calibrate glove``."""
+    model = paper_model()
+    parser = sub.add_parser(
+        "calibrate",
+        help="fit the hand model to an apparent mass or the glove model to a dynamic stiffness",
+        description="Bounded multi-start least-squares calibration with standard errors, "
+        "95 % intervals, identifiability and goodness of fit.",
+    )
+    which = parser.add_subparsers(dest="part", metavar="PART", required=True)
+    hand = which.add_parser(
+        "hand",
+        help="fit the hand to a measured apparent mass (optionally with a transmissibility)",
+        epilog=parameter_help(model),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    hand.add_argument("--apparent-mass", type=Path, required=True, metavar="A.csv")
+    hand.add_argument(
+        "--transmissibility",
+        type=Path,
+        metavar="T.csv",
+        help="measured glove transmissibility for a joint fit (glove parameters fixed)",
+    )
+    hand.add_argument(
+        "--weight-transmissibility",
+        type=float,
+        default=1.0,
+        metavar="W",
+        help="relative weight of the transmissibility in a joint fit",
+    )
+    _add_common(hand, HAND_FREE)
+    glove = which.add_parser(
+        "glove",
+        help="fit the glove to a measured dynamic stiffness",
+        epilog=parameter_help(model),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    glove.add_argument("--dynamic-stiffness", type=Path, required=True, metavar="K.csv")
+    _add_common(glove, GLOVE_FREE)
+
+
+def _progress(fraction: float, stage: str) -> None:
+    width = 20
+    done = int(round(fraction * width))
+    print(
+        f"calibrate: [{'#' * done}{'.' * (width - done)}] {fraction:4.0%} {stage}", file=sys.stderr
+    )
+
+
+def format_summary(result: CalibrationResult, units: dict[str, str]) -> str:
+    """Return the human summary table of a calibration."""
+    lines = [
+        f"model {result.model}, objective {result.objective}, {result.method.replace('_', ' ')}"
+        f" ({result.n_best} of {result.n_starts} starts reached the best cost)",
+        f"{'parameter':<11} {'value':>11} {'stderr':>10} {'95 % interval':>25}  {'unit':<10} note",
+    ]
+    for name in result.free:
+        lo, hi = result.ci95[name]
+        notes = []
+        if result.at_bound[name]:
+            notes.append("at bound")
+        if not result.identifiable[name]:
+            notes.append("not identifiable")
+        lines.append(
+            f"{name:<11} {result.values[name]:>11.5g} {result.stderr[name]:>10.3g} "
+            f"{f'{lo:.4g} .. {hi:.4g}':>25}  {units[name]:<10} {', '.join(notes)}"
+        )
+    fixed = [n for n in result.values if n not in result.free]
+    lines.append("fixed: " + ", ".join(f"{n}={result.values[n]:g}" for n in fixed))
+    for q, rms in result.rms_relative_error.items():
+        out = result.rms_relative_error_out.get(q)
+        extra = f", out of band {out:.3f}" if out is not None else ""
+        lines.append(f"RMS relative error {q}: {rms:.4f} in band{extra}")
+    chi2 = "" if result.chi2_reduced is None else f", chi2/nu {result.chi2_reduced:.3f}"
+    lines.append(
+        f"cost {result.cost:.6g}, points {result.n_points}, AIC {result.aic:.2f}, "
+        f"BIC {result.bic:.2f}{chi2}"
+    )
+    lines.extend(f"warning: {w}" for w in result.warnings)
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the calibration, print the summary and write ``result.json``."""
+    model = paper_model()
+    if args.part == "hand":
+        data = {"apparent_mass": read_spectrum(args.apparent_mass, "apparent_mass")}
+        weights = None
+        if args.transmissibility is not None:
+            data["transmissibility"] = read_spectrum(args.transmissibility, "transmissibility")
+            weights = {"transmissibility": args.weight_transmissibility}
+    else:
+        data = {"dynamic_stiffness": read_spectrum(args.dynamic_stiffness, "dynamic_stiffness")}
+        weights = None
+    free = _names(args.free, "--free") if args.free else list(args.default_free)
+    if args.fix:
+        fixed = _names(args.fix, "--fix")
+        for name in fixed:
+            if name not in model.params:
+                raise ValueError(
+                    f"--fix: unknown parameter {name!r}; known parameters: "
+                    f"{', '.join(model.params)}"
+                )
+        free = [n for n in free if n not in fixed]
+    result = calibrate(
+        model,
+        data,
+        free,
+        params=parse_parameters(args),
+        bounds=_bounds(args.bound),
+        band_hz=tuple(args.band),
+        weights=weights,
+        objective=args.objective,
+        starts=args.starts,
+        seed=args.seed,
+        progress=None if args.quiet else _progress,
+        paper_caps=args.paper_caps,
+    )
+    units = {name: p.unit for name, p in model.params.items()}
+    print(format_summary(result, units))
+    if args.out is not None:
+        payload = result.to_dict()
+        payload["data"] = {
+            q: {"file": str(getattr(args, q)), "name": s.name} for q, s in data.items()
+        }
+        args.out.write_text(json.dumps(payload, indent=2) + "\n", encoding="utf-8")
+        print(f"wrote {args.out}")
+    return 0
