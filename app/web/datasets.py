@@ -6,6 +6,7 @@ import logging
 
 import numpy as np
 
+from app.demo import demo_dataset_paths
 from app.io import read_spectrum
 from app.physics import Spectrum
 from app.store import DatasetRecord, Store
@@ -86,8 +87,6 @@ def summary(record: DatasetRecord) -> dict:
 
 def seed_demo(store: Store) -> dict[str, DatasetRecord]:
     """Store the bundled demo datasets once (idempotent); return them by quantity."""
-    from app.demo import demo_dataset_paths
-
     out = {}
     for quantity, path in demo_dataset_paths().items():
         key = f"demo:{quantity}"
@@ -103,6 +102,7 @@ def seed_demo(store: Store) -> dict[str, DatasetRecord]:
             name=path.name,
             subject="demo",
             filename=path.name,
+            warnings=spectrum.meta.get("warnings", []),
             demo_key=key,
         )
         _LOG.info("stored demo dataset %s (%s)", path.name, quantity)

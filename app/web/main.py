@@ -46,12 +46,7 @@ def prepare(store: Store, settings: Settings, recover: bool = True) -> None:
         if failed:
             _LOG.warning("marked %d unfinished job(s) from a previous run failed", failed)
     if settings.load_demo:
-        try:
-            seed_demo(store)
-        except ModuleNotFoundError as exc:  # until the data branch brings app.demo
-            if exc.name != "app.demo":
-                raise
-            _LOG.warning("no bundled demo data in this build (app.demo missing)")
+        seed_demo(store)
 
 
 def _settings_of(app: FastAPI) -> Settings:

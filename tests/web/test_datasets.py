@@ -4,7 +4,11 @@ import numpy as np
 import pytest
 from conftest import make_settings, model_spectrum, open_client, upload_json
 
-CSV = b"frequency_hz,real,imag\n10,0.30,-0.05\n20,0.25,-0.12\n40,0.05,-0.08\n"
+CSV = (
+    b"frequency_hz,real,imag\n10,0.30,-0.05\n20,0.25,-0.12\n40,0.05,-0.08\n"
+    b"60,0.04,-0.07\n80,0.03,-0.06\n100,0.02,-0.05\n"
+)
+F_CSV = [10.0, 20.0, 40.0, 60.0, 80.0, 100.0]
 
 
 def post_file(client, content: bytes, quantity="apparent_mass", filename="am.csv", **form):
@@ -18,10 +22,11 @@ def test_csv_upload_is_stored_with_its_arrays(client):
     summary = r.json()
     assert summary["name"] == "S3 palm" and summary["subject"] == "S3"
     assert summary["quantity"] == "apparent_mass" and summary["unit"] == "kg"
-    assert (summary["n_points"], summary["f_min_hz"], summary["f_max_hz"]) == (3, 10.0, 40.0)
+    assert (summary["n_points"], summary["f_min_hz"], summary["f_max_hz"]) == (6, 10.0, 100.0)
     detail = client.get(f"/api/datasets/{summary['id']}").json()
-    assert detail["frequency_hz"] == [10.0, 20.0, 40.0]
-    assert detail["real"] == [0.30, 0.25, 0.05] and detail["imag"] == [-0.05, -0.12, -0.08]
+    assert detail["frequency_hz"] == F_CSV
+    assert detail["real"] == [0.30, 0.25, 0.05, 0.04, 0.03, 0.02]
+    assert detail["imag"] == [-0.05, -0.12, -0.08, -0.07, -0.06, -0.05]
     assert detail["std"] is None and detail["coherence"] is None
 
 
@@ -116,12 +121,80 @@ def test_nan_in_json_is_refused(client):
 
 
 def test_bad_file_is_refused_with_its_location(client):
-    bad = b"frequency_hz,real,imag\n10,0.3,-0.05\n20,abc,-0.1\n"
+    bad = CSV.replace(b"40,0.05,", b"40,abc,")
     r = post_file(client, bad, filename="bad.csv")
     assert r.status_code == 422
-    detail = r.json()["detail"]
-    assert "bad.csv" in detail or "abc" in detail
+    out = r.json()
+    assert (out["file"], out["line"], out["column"]) == ("bad.csv", 4, 2)
+    assert out["detail"].startswith("bad.csv, line 4, column 2") and "abc" in out["detail"]
     assert client.get("/api/datasets").json()["datasets"] == []
+
+
+def test_unsorted_file_is_stored_sorted_with_a_warning(client):
+    lines = CSV.splitlines(keepends=True)
+    r = post_file(client, lines[0] + lines[2] + lines[1] + b"".join(lines[3:]))
+    assert r.status_code == 201 and r.json()["warnings"]
+    assert client.get(f"/api/datasets/{r.json()['id']}").json()["frequency_hz"] == F_CSV
+
+
+def test_demo_data_load_idempotently(client):
+    r = client.post("/api/datasets/demo")
+    assert r.status_code == 201
+    demo = r.json()["datasets"]
+    assert set(demo) == {"apparent_mass", "dynamic_stiffness", "transmissibility"}
+    assert demo["transmissibility"]["f_max_hz"] >= 1413
+    again = client.post("/api/datasets/demo").json()["datasets"]
+    assert {q: d["id"] for q, d in again.items()} == {q: d["id"] for q, d in demo.items()}
+    assert len(client.get("/api/datasets").json()["datasets"]) == 3
+
+
+def test_first_start_seeds_the_demo_data(tmp_path):
+    with open_client(make_settings(tmp_path, load_demo=True)) as client:
+        listed = client.get("/api/datasets").json()["datasets"]
+        assert sorted(d["quantity"] for d in listed) == [
+            "apparent_mass", "dynamic_stiffness", "transmissibility"]  # fmt: skip
+    with open_client(make_settings(tmp_path, load_demo=True)) as client:  # restart: no copies
+        assert len(client.get("/api/datasets").json()["datasets"]) == 3
+
+
+def test_time_history_upload_is_measured(client):
+    from app.demo import demo_recording_paths
+    from app.io import read_time_history
+    from app.measure import measure_spectrum
+
+    path = demo_recording_paths()["apparent_mass"]
+    form = {"kind": "time_history", "input": "accel", "output": "force",
+            "resolution_hz": "4", "cancel_mass_kg": "0.0123"}  # fmt: skip
+    r = post_file(client, path.read_bytes(), filename=path.name, **form)
+    assert r.status_code == 201, r.text
+    assert r.json()["kind"] == "time_history"
+    got = client.get(f"/api/datasets/{r.json()['id']}").json()
+    ref = measure_spectrum(read_time_history(path), "apparent_mass", "accel", "force",
+                           resolution_hz=4, cancel_mass_kg=0.0123).spectrum  # fmt: skip
+    np.testing.assert_allclose(got["frequency_hz"], ref.freq_hz)
+    np.testing.assert_allclose(got["real"], ref.values.real)
+    assert got["coherence"] is not None
+    # the low-frequency apparent mass of a hand: a fraction of a kilogram, not the adapter's
+    assert 0.1 < abs(complex(got["real"][2], got["imag"][2])) < 2.0
+
+
+@pytest.mark.parametrize(
+    ("form", "needle"),
+    [
+        ({"kind": "time_history", "output": "force"}, "input"),
+        ({"kind": "time_history", "input": "accel", "output": "torque"}, "torque"),
+        ({"kind": "time_history", "input": "accel", "output": "force", "resolution_hz": "x"},
+         "resolution_hz"),
+        ({"kind": "time_history", "input": "accel", "output": "force", "estimator": "H3"},
+         "H3"),
+    ],
+)  # fmt: skip
+def test_time_history_refusals(client, form, needle):
+    from app.demo import demo_recording_paths
+
+    path = demo_recording_paths()["apparent_mass"]
+    r = post_file(client, path.read_bytes(), filename=path.name, **form)
+    assert r.status_code == 422 and needle in str(r.json()["detail"])
 
 
 def test_bad_form_fields(client):

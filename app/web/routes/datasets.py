@@ -10,7 +10,8 @@ from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
 from starlette.datastructures import UploadFile
 
-from app.io import read_spectrum
+from app.io import read_spectrum, read_time_history
+from app.measure import measure_spectrum
 from app.physics import QUANTITIES
 
 from ..datasets import check_points, seed_demo, spectrum_from_json, summary
@@ -82,6 +83,39 @@ def _form_text(form, field: str) -> str | None:
     return value
 
 
+def _number(fields: dict, name: str, default: float | None) -> float | None:
+    text = fields[name]
+    if text is None:
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise _field_error(name, f"{name} = {text!r} is not a number", text) from None
+
+
+def _measure(content: bytes, filename: str, quantity: str, fields: dict, limit: int):
+    """Return the spectrum measured from a recording, and warnings."""
+    for name in ("input", "output"):
+        if fields[name] is None:
+            raise _field_error(name, f"Field required for kind=time_history: the {name} channel")
+    history = read_time_history(content, name=filename, max_bytes=limit)
+    result = measure_spectrum(
+        history,
+        quantity,
+        fields["input"],
+        fields["output"],
+        resolution_hz=_number(fields, "resolution_hz", 2.0),
+        estimator=fields["estimator"] or "H1",
+        cancel_mass_kg=_number(fields, "cancel_mass_kg", 0.0),
+    )
+    warnings = list(result.spectrum.meta.get("warnings", []))
+    warnings += [
+        f"coherence below {result.coherence_threshold:g} over {lo:g}-{hi:g} Hz"
+        for lo, hi in result.low_coherence_bands
+    ]
+    return result.spectrum, warnings
+
+
 async def _read_form(request: Request, settings) -> tuple[dict, bytes, str]:
     limits = {"max_files": 1, "max_fields": 20, "max_part_size": settings.max_upload_bytes}
     async with request.form(**limits) as form:
@@ -112,16 +146,23 @@ async def _from_form(request: Request, settings, store) -> dict:
         raise _field_error("kind", "kind must be spectrum or time_history", kind)
     name = fields["name"] or filename
     subject = fields["subject"]
-    if kind == "time_history":
-        raise HTTPException(
-            501, "time-history uploads need app.measure, which this build does not include yet"
-        )
+    limit = settings.max_upload_bytes
 
     def parse_and_store():
-        spectrum = read_spectrum(content, quantity, name=filename)
-        check_points(spectrum.freq_hz.size, f"{filename}: frequency rows", settings.max_points)
+        if kind == "time_history":
+            spectrum, warnings = _measure(content, filename, quantity, fields, limit)
+        else:
+            spectrum = read_spectrum(content, quantity, name=filename, max_bytes=limit)
+            warnings = list(spectrum.meta.get("warnings", []))
+        check_points(spectrum.freq_hz.size, f"{filename}: frequencies", settings.max_points)
         return store.add_dataset(
-            spectrum, original=content, name=name, subject=subject, kind=kind, filename=filename
+            spectrum,
+            original=content,
+            name=name,
+            subject=subject,
+            kind=kind,
+            filename=filename,
+            warnings=warnings,
         )
 
     return summary(await run_in_threadpool(parse_and_store))
