@@ -8,7 +8,6 @@ from threading import Lock
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Request
-from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from app.physics import Spectrum
 from app.store import Store
@@ -16,17 +15,20 @@ from app.store import Store
 from .settings import Settings, get_settings
 
 __all__ = [
+    "OPEN_PATHS",
+    "WRITES",
     "SettingsDep",
     "SpectrumCache",
     "StoreDep",
     "authorize",
+    "needs_token",
     "get_store",
     "load_spectrum",
 ]
 
-_WRITES = {"POST", "PUT", "PATCH", "DELETE"}
-_OPEN = {"/api/health"}
-_BEARER = HTTPBearer(auto_error=False, description="GLOVELAB_API_TOKEN, when the server sets one")
+WRITES = frozenset({"POST", "PUT", "PATCH", "DELETE"})
+#: API paths open without a token even when reads are protected (the container health check).
+OPEN_PATHS = frozenset({"/api/health"})
 
 
 def get_store(request: Request) -> Store:
@@ -38,26 +40,29 @@ SettingsDep = Annotated[Settings, Depends(get_settings)]
 StoreDep = Annotated[Store, Depends(get_store)]
 
 
-def authorize(
-    request: Request,
-    settings: SettingsDep,
-    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_BEARER)],
-) -> None:
+def needs_token(method: str, path: str, settings: Settings) -> bool:
+    """Return True when a request of `method` on `path` must carry the API token."""
+    if not settings.api_token or not path.startswith("/api/") or path in OPEN_PATHS:
+        return False
+    return method in WRITES or settings.protect_reads
+
+
+def authorize(request: Request, settings: SettingsDep) -> None:
     """Refuse (401) API writes, and reads when protected, without the configured bearer token."""
-    token = settings.api_token
-    path = request.url.path
-    if not token or not path.startswith("/api/") or path in _OPEN:
+    if not needs_token(request.method, request.url.path, settings):
         return
-    if request.method not in _WRITES and not settings.protect_reads:
+    scheme, _, given = request.headers.get("authorization", "").partition(" ")
+    if scheme.lower() != "bearer" or not given:
+        reason = "missing"
+    elif hmac.compare_digest(given.strip().encode(), settings.api_token.encode()):
         return
-    given = credentials.credentials if credentials else ""
-    if not hmac.compare_digest(given.encode(), token.encode()):
-        reason = "missing" if credentials is None else "wrong"
-        raise HTTPException(
-            401,
-            f"{reason} API token: send 'Authorization: Bearer <GLOVELAB_API_TOKEN>'",
-            headers={"WWW-Authenticate": "Bearer"},
-        )
+    else:
+        reason = "wrong"
+    raise HTTPException(
+        401,
+        f"{reason} API token: send 'Authorization: Bearer <GLOVELAB_API_TOKEN>'",
+        headers={"WWW-Authenticate": "Bearer"},
+    )
 
 
 class SpectrumCache:

@@ -13,8 +13,10 @@ from contextlib import asynccontextmanager
 from fastapi import Depends, FastAPI, Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
+from fastapi.openapi.utils import get_openapi
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app import __version__, resources
 from app.io import SpectrumFormatError
@@ -22,7 +24,7 @@ from app.store import Store
 
 from . import routes
 from .datasets import seed_demo
-from .deps import SpectrumCache, authorize
+from .deps import SpectrumCache, authorize, needs_token
 from .jobs import JobRunner
 from .settings import Settings, get_settings
 
@@ -32,6 +34,7 @@ __all__ = ["PREPARED_ENV", "create_app", "prepare"]
 PREPARED_ENV = "GLOVELAB_PREPARED"
 _ACCESS = logging.getLogger("glovelab.access")
 _LOG = logging.getLogger("glovelab")
+_ERROR_SCHEMA = {"type": "object", "properties": {"detail": {}}, "required": ["detail"]}
 #: Allowance for multipart framing and form fields around an uploaded file [B].
 _MULTIPART_SLACK = 64 * 1024
 
@@ -123,6 +126,21 @@ def _validation_error(request: Request, exc: RequestValidationError) -> JSONResp
     return JSONResponse({"detail": jsonable_encoder(errors)}, status_code=422)
 
 
+def _http_error(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    headers = dict(exc.headers or {})
+    if exc.status_code == 405:  # Starlette lists only the first matching route's methods
+        methods = set()
+        for route in request.app.routes:
+            regex, route_methods = (
+                getattr(route, "path_regex", None),
+                getattr(route, "methods", None),
+            )
+            if regex is not None and route_methods and regex.match(request.url.path):
+                methods |= route_methods
+        headers["Allow"] = ", ".join(sorted(methods))
+    return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=headers)
+
+
 def _value_error(request: Request, exc: ValueError) -> JSONResponse:
     return JSONResponse({"detail": str(exc)}, status_code=422)
 
@@ -130,6 +148,42 @@ def _value_error(request: Request, exc: ValueError) -> JSONResponse:
 def _unexpected(request: Request, exc: Exception) -> JSONResponse:
     _LOG.exception("unexpected error on %s %s", request.method, request.url.path)
     return JSONResponse({"detail": f"internal error: {type(exc).__name__}"}, status_code=500)
+
+
+def _openapi(app: FastAPI):
+    """Return the schema builder: bearer security exactly where this server demands it."""
+
+    def build() -> dict:
+        if app.openapi_schema is None:
+            settings = _settings_of(app)
+            schema = get_openapi(
+                title=app.title,
+                version=app.version,
+                description=app.description,
+                routes=app.routes,
+            )
+            guarded = False
+            for path, operations in schema["paths"].items():
+                for method, operation in operations.items():
+                    if needs_token(method.upper(), path, settings):
+                        operation["security"] = [{"bearerToken": []}]
+                        operation.setdefault("responses", {})["401"] = {
+                            "description": "API token missing or wrong",
+                            "content": {"application/json": {"schema": _ERROR_SCHEMA}},
+                        }
+                        guarded = True
+            if guarded:
+                schema["components"]["securitySchemes"] = {
+                    "bearerToken": {
+                        "type": "http",
+                        "scheme": "bearer",
+                        "description": "the server's GLOVELAB_API_TOKEN",
+                    }
+                }
+            app.openapi_schema = schema
+        return app.openapi_schema
+
+    return build
 
 
 def _include_routers(app: FastAPI) -> None:
@@ -156,15 +210,21 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=_lifespan,
         dependencies=[Depends(authorize)],
         max_body_size=config.max_upload_bytes + _MULTIPART_SLACK,
-        responses={422: {"description": "Invalid input (names the field, file, line, column)"}},
+        responses={
+            400: {"description": "Malformed request body"},
+            413: {"description": "Request body larger than GLOVELAB_MAX_UPLOAD_BYTES"},
+            422: {"description": "Invalid input (names the field, file, line, column)"},
+        },
     )
     if settings is not None:
         app.dependency_overrides[get_settings] = lambda: settings
     app.add_exception_handler(SpectrumFormatError, _format_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
     app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(ValueError, _value_error)
     app.add_exception_handler(Exception, _unexpected)
     _include_routers(app)
+    app.openapi = _openapi(app)
     app.mount("/static", StaticFiles(directory=resources.static_dir()), name="static")
     app.add_middleware(_RequestLog, max_bytes=config.max_upload_bytes)
     return app

@@ -41,7 +41,8 @@ __all__ = [
 
 Quantity = Literal["apparent_mass", "dynamic_stiffness", "transmissibility"]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
-Frequency = Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)]
+#: Frequencies the API accepts [Hz]: 1 mHz to 100 kHz (hand-arm vibration spans 1-5000 Hz).
+Frequency = Annotated[float, Field(ge=1e-3, le=1e5, allow_inf_nan=False)]
 DatasetId = Annotated[str, Field(min_length=1, max_length=64, examples=["3f2a9c..."])]
 Name = Annotated[str, Field(max_length=300)]
 _EXAMPLE_C = {"real": [0.29, 0.31], "imag": [-0.01, -0.02], "magnitude": [0.29, 0.31],

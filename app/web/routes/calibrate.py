@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from fastapi import APIRouter, Request
 
 from app.calibrate import calibrate_glove, calibrate_hand
@@ -29,7 +30,8 @@ def _calibrate(body: CalibrateRequest, request: Request, quantity: str, fit) -> 
         options["band_hz"] = body.band_hz
     if body.starts is not None:
         options["starts"] = body.starts
-    result = fit(model_with(()), spectrum, **options)
+    with np.errstate(all="ignore"):  # a diverging trial point must not abort the fit
+        result = fit(model_with(()), spectrum, **options)
     out = jsonable(result.to_dict())
     out["fitted"] = spectrum_dict(result.fitted[quantity])
     out["values"] = {name: float(v) for name, v in result.values.items()}

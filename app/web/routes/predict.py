@@ -16,7 +16,7 @@ from app.physics import (
 )
 from app.physics.iso import band_edges_hz, third_octave_centres_hz
 
-from ..convert import complex_dict, iso_dict, spectrum_dict
+from ..convert import complex_dict, iso_dict, require_finite, spectrum_dict
 from ..datasets import check_points
 from ..deps import SettingsDep, load_spectrum
 from ..models import model_with
@@ -35,6 +35,10 @@ _ISO_FREQ_HZ = np.geomspace(_ISO_LOW, _ISO_HIGH, int(40 * np.log2(_ISO_HIGH / _I
 def rms_relative(model: np.ndarray, measured: np.ndarray) -> float:
     """Return the RMS relative complex error ``||model - measured|| / ||measured||`` [1]."""
     return float(np.linalg.norm(model - measured) / np.linalg.norm(measured))
+
+
+def _finite(value: float, what: str) -> float:
+    return float(require_finite(np.array([value]), what)[0])
 
 
 def _frequencies(body: PredictRequest, max_points: int) -> np.ndarray:
@@ -75,8 +79,13 @@ def predict_route(body: PredictRequest, request: Request, settings: SettingsDep)
     measured TR, the RMS relative complex errors of both models against it. The ISO 10819
     rating of the model is computed on its own grid over the rated bands (22.4-1413 Hz).
     """
+    with np.errstate(all="ignore"):  # overflow shows as non-finite values, refused with 422
+        return JSONResponse(_predict(body, request, settings.max_points))
+
+
+def _predict(body: PredictRequest, request: Request, max_points: int) -> dict:
     model = model_with(tuple(body.extensions))
-    f = _frequencies(body, settings.max_points)
+    f = _frequencies(body, max_points)
     p = model.resolve(body.parameters)
     pred = predict(model, f, p)
     measured = {
@@ -107,7 +116,9 @@ def predict_route(body: PredictRequest, request: Request, settings: SettingsDep)
     tr = measured.get("transmissibility")
     if tr is not None:
         errors = {
-            "model_rms_relative": rms_relative(transmissibility(model, tr.freq_hz, p), tr.values),
+            "model_rms_relative": _finite(
+                rms_relative(transmissibility(model, tr.freq_hz, p), tr.values), "model TR error"
+            ),
             "impedance_rms_relative": None,
         }
         if impedance is not None:
@@ -115,10 +126,10 @@ def predict_route(body: PredictRequest, request: Request, settings: SettingsDep)
             inside = g[(g >= tr.freq_hz[0]) & (g <= tr.freq_hz[-1])]
             if inside.size:
                 ref = interpolate(tr, inside).values
-                errors["impedance_rms_relative"] = rms_relative(
-                    interpolate(impedance, inside).values, ref
+                errors["impedance_rms_relative"] = _finite(
+                    rms_relative(interpolate(impedance, inside).values, ref), "impedance TR error"
                 )
         out["errors"]["transmissibility"] = errors
         if _covers_iso(tr):
             out["iso10819_measured"] = iso_dict(iso10819_rating(tr))
-    return JSONResponse(out)
+    return out

@@ -1,0 +1,35 @@
+"""Property-based run against the app's own OpenAPI schema: no 5xx, no schema violations."""
+
+import pytest
+import schemathesis
+from conftest import make_settings, open_client
+from hypothesis import HealthCheck, settings
+
+pytestmark = pytest.mark.slow
+TOKEN = "schemathesis-token"
+
+
+@pytest.fixture(scope="module")
+def api_schema(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("schemathesis")
+    client = open_client(make_settings(tmp, load_demo=True, max_points=2000, api_token=TOKEN))
+    with client:  # runs the lifespan: store, job runner, demo data
+        yield schemathesis.openapi.from_asgi("/openapi.json", client.app)
+
+
+schema = schemathesis.pytest.from_fixture("api_schema")
+
+
+@schema.parametrize()
+@settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck))
+def test_api_conforms_to_its_schema(case):
+    from app.web.routes.diagnose import diagnose
+
+    if diagnose is None and case.operation.path == "/api/diagnose":
+        pytest.skip("POST /api/diagnose needs the diagnose branch (app.diagnose), not merged yet")
+    # Every check but positive_data_acceptance: the schema cannot say that, say, real and imag
+    # need as many values as frequency_hz; such requests are rightly refused with 422.
+    case.call_and_validate(
+        headers={"Authorization": f"Bearer {TOKEN}"},
+        excluded_checks=[schemathesis.checks.positive_data_acceptance],
+    )
