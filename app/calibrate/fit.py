@@ -149,7 +149,7 @@ def _blocks(data, bands, weights, objective) -> tuple[Block, ...]:
                 f"({s.name or q}: {s.freq_hz[0]:g}-{s.freq_hz[-1]:g} Hz)"
             )
         b = s.band(lo, hi)
-        scale = residual_scale(objective, b.values, b.std, s.name or q)
+        scale = residual_scale(objective, b.freq_hz, b.values, b.std, s.name or q)
         blocks.append(Block(q, b.freq_hz, b.values, scale, float(w)))
     return tuple(blocks)
 

@@ -32,13 +32,15 @@ __all__ = ["OBJECTIVES", "residual_scale", "residuals"]
 OBJECTIVES: tuple[str, ...] = ("default", "paper")
 
 
-def residual_scale(objective: str, measured: np.ndarray, std: np.ndarray | None, label: str):
+def residual_scale(objective: str, freq_hz, measured, std, label: str):
     """Return the divisor of the complex residual for the ``default`` objective.
 
     Parameters
     ----------
     objective : str
         ``default`` or ``paper`` (``paper`` returns None: no scaling).
+    freq_hz : ndarray
+        Frequency [Hz], for error messages.
     measured : ndarray
         Measured complex values [unit of the quantity].
     std : ndarray or None
@@ -51,14 +53,17 @@ def residual_scale(objective: str, measured: np.ndarray, std: np.ndarray | None,
     if std is not None:
         if np.any(std <= 0):
             i = int(np.flatnonzero(std <= 0)[0])
-            raise ValueError(f"{label}: std[{i}] = {std[i]!r} in the band; std must be > 0")
+            raise ValueError(
+                f"{label}: std = {float(std[i]):g} at {float(freq_hz[i]):g} Hz in the band; "
+                "std must be > 0"
+            )
         return std / np.sqrt(2.0)
     scale = np.abs(measured)
     if np.any(scale == 0):
         i = int(np.flatnonzero(scale == 0)[0])
         raise ValueError(
-            f"{label}: measured value {i} in the band is zero; the relative objective needs "
-            "non-zero values (use objective='paper' or narrow the band)"
+            f"{label}: the measured value at {float(freq_hz[i]):g} Hz is zero; the relative "
+            "objective needs non-zero values (use objective='paper' or narrow the band)"
         )
     return scale
 
