@@ -1,0 +1,92 @@
+"""``glovelab diagnose``: find the physics the base model leaves out of measured spectra."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from app.diagnose import diagnose, format_report
+from app.io import read_spectrum
+
+__all__ = ["ProgressBar", "register", "run"]
+
+
+class ProgressBar:
+    """A one-line text progress bar on a stream (stderr): ``[#####.....]  50 % message``."""
+
+    def __init__(self, stream=None, width: int = 30):
+        self.stream = stream or sys.stderr
+        self.width = width
+
+    def __call__(self, fraction: float, message: str) -> None:
+        filled = int(round(self.width * min(max(fraction, 0.0), 1.0)))
+        bar = "#" * filled + "." * (self.width - filled)
+        end = "\n" if fraction >= 1 else ""
+        self.stream.write(f"\r[{bar}] {100 * fraction:3.0f} % {message:<60}{end}")
+        self.stream.flush()
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``diagnose`` sub-command."""
+    parser = sub.add_parser(
+        "diagnose",
+        help="locate model-data mismatches and find the physics left out",
+        description="Calibrate the paper's model to a measured apparent mass and glove dynamic "
+        "stiffness, locate where it misses the data (and a measured transmissibility), attribute "
+        "the error to hand, glove or coupling, test every candidate physics extension and report "
+        "the ones the data support, with the improved fit.",
+    )
+    parser.add_argument(
+        "--apparent-mass",
+        type=Path,
+        required=True,
+        metavar="A.csv",
+        help="measured apparent mass at the palm [kg]",
+    )
+    parser.add_argument(
+        "--dynamic-stiffness",
+        type=Path,
+        required=True,
+        metavar="K.csv",
+        help="measured glove dynamic stiffness [N/m]",
+    )
+    parser.add_argument(
+        "--transmissibility",
+        type=Path,
+        metavar="T.csv",
+        help="measured glove transmissibility [1] (optional, most informative)",
+    )
+    parser.add_argument(
+        "--band",
+        type=float,
+        nargs=2,
+        default=(20.0, 200.0),
+        metavar=("LOW", "HIGH"),
+        help="calibration band of the base model [Hz]",
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print exactly the diagnosis JSON object on stdout"
+    )
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Read the spectra, diagnose, print the report or the JSON object."""
+    lo, hi = args.band
+    if not (0 < lo < hi):
+        raise ValueError(f"--band {lo:g} {hi:g}: expected 0 < LOW < HIGH [Hz]")
+    data = {
+        "apparent_mass": read_spectrum(args.apparent_mass, "apparent_mass"),
+        "dynamic_stiffness": read_spectrum(args.dynamic_stiffness, "dynamic_stiffness"),
+    }
+    if args.transmissibility is not None:
+        data["transmissibility"] = read_spectrum(args.transmissibility, "transmissibility")
+    result = diagnose(data, progress=ProgressBar(), band_hz=(lo, hi))
+    if args.json:
+        json.dump(result.to_dict(), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        print(format_report(result))
+    return 0

@@ -1,0 +1,119 @@
+"""Attribute a transmissibility error to the hand model, the glove model or their coupling.
+
+The modelled transmissibility is ``TR = K_g / (K_g - omega^2 M_ap)`` with the model's apparent
+mass ``M_ap`` and glove stiffness ``K_g``. Substituting measured for modelled parts gives three
+more predictions of the measured transmissibility:
+
+- measured apparent mass with the modelled glove (a correct hand removes a hand error),
+- the modelled hand with the measured glove stiffness (removes a glove error),
+- both measured: the mechanical-impedance model (removes both; what is left is the coupling
+  itself, e.g. a mass between glove and palm, or the transmissibility measurement chain).
+
+Each is scored by its mean squared normalised residual against the measured transmissibility,
+normalised by the noise of the measured transmissibility plus that of the measured apparent
+mass and stiffness propagated through the impedance form (``d ln TR = (1 - TR)(d ln K_g -
+d ln M_ap)``), the same for all four so that the scores compare. The verdict is ``none`` when
+the model's transmissibility has no significant mismatch, ``coupling`` when the mechanical-impedance
+prediction keeps more than half of the model's excess error, otherwise ``hand`` or ``glove``,
+whichever substitution removes more of it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.physics import Model, common_grid, interpolate
+
+from .evidence import MODEL_FUNCTIONS, Evidence
+
+__all__ = ["Attribution", "attribute"]
+
+
+@dataclass(frozen=True)
+class Attribution:
+    """Verdict and the scores behind it.
+
+    Attributes
+    ----------
+    verdict : str
+        ``hand``, ``glove``, ``coupling`` or ``none``.
+    excess : dict
+        Mean squared normalised residual minus 1 (0 = within noise) of the transmissibility
+        predicted by ``model`` (modelled hand and glove), ``measured_hand``,
+        ``measured_glove`` and ``impedance`` (both measured).
+    f_low_hz, f_high_hz : float
+        The frequency range compared [Hz] (where all three measurements overlap).
+    """
+
+    verdict: str
+    excess: dict
+    f_low_hz: float
+    f_high_hz: float
+
+
+def _log_noise(evidence: Evidence, q: str, f: np.ndarray) -> np.ndarray:
+    """Return the complex log-noise variance of quantity `q` interpolated onto `f`."""
+    s, n = evidence.spectra[q], evidence.noise[q]
+    x = np.log(s.freq_hz)
+    return np.interp(np.log(f), x, n.magnitude**2 + n.phase**2)
+
+
+def attribute(
+    evidence: Evidence, model: Model, params: dict, mismatched: bool
+) -> Attribution | None:
+    """Return the attribution of the transmissibility error, None without a measured TR.
+
+    Parameters
+    ----------
+    evidence : Evidence
+        Measurements (apparent mass, dynamic stiffness, transmissibility) and noise.
+    model : Model
+        The calibrated base model.
+    params : dict
+        Its parameters.
+    mismatched : bool
+        Whether the model's transmissibility has significant mismatches (else ``none``).
+    """
+    if "transmissibility" not in evidence.spectra:
+        return None
+    am = evidence.spectra["apparent_mass"]
+    ks = evidence.spectra["dynamic_stiffness"]
+    tr = evidence.spectra["transmissibility"]
+    try:
+        f = common_grid(tr, am, ks)
+    except ValueError:
+        return Attribution("none" if not mismatched else "coupling", {}, np.nan, np.nan)
+    w2 = (2 * np.pi * f) ** 2
+    m_meas, k_meas = interpolate(am, f).values, interpolate(ks, f).values
+    m_mod = MODEL_FUNCTIONS["apparent_mass"](model, f, params)
+    k_mod = MODEL_FUNCTIONS["dynamic_stiffness"](model, f, params)
+    tr_meas = interpolate(tr, f).values
+    var_tr = _log_noise(evidence, "transmissibility", f)
+    var_am, var_ks = (
+        _log_noise(evidence, "apparent_mass", f),
+        _log_noise(evidence, "dynamic_stiffness", f),
+    )
+    predictions = {
+        "model": MODEL_FUNCTIONS["transmissibility"](model, f, params),
+        "measured_hand": k_mod / (k_mod - w2 * m_meas),
+        "measured_glove": k_meas / (k_meas - w2 * m_mod),
+        "impedance": k_meas / (k_meas - w2 * m_meas),
+    }
+    # one variance for all four (that of the impedance prediction), so the scores compare
+    variance = var_tr + np.abs(1 - predictions["impedance"]) ** 2 * (var_am + var_ks)
+    excess = {}
+    for key, pred in predictions.items():
+        r2 = np.abs(np.log(pred / tr_meas)) ** 2 / variance
+        excess[key] = max(float(np.mean(r2)) - 1, 0.0)
+    e = excess["model"]
+    if not mismatched or e == 0:
+        verdict = "none"
+    elif excess["impedance"] > 0.5 * e:
+        verdict = "coupling"
+    elif excess["measured_hand"] <= excess["measured_glove"]:
+        verdict = "hand"
+    else:
+        verdict = "glove"
+    return Attribution(verdict, excess, float(f[0]), float(f[-1]))

@@ -1,0 +1,450 @@
+"""The diagnosis: calibrate the base, locate, attribute, test every candidate, refit, report.
+
+Procedure (`diagnose`):
+
+1. **Calibrate** the base model as the paper does: the hand to the apparent mass, the glove to
+   the dynamic stiffness, each within `band_hz` (default 20-200 Hz).
+2. **Locate** its significant mismatches over the whole supplied range of every quantity
+   (`app.diagnose.locate`), transmissibility included: it never entered the calibration.
+3. **Attribute** a transmissibility error to hand, glove or coupling (`app.diagnose.attribute`).
+4. **Explain.** When there is a mismatch, every extension in `app.diagnose.extensions` is fitted
+   as a nested extension of the calibrated base (warm start from the base values with the
+   extension at its null; the extension's own parameters started from the best point of a
+   coarse grid screened in one vectorised call), jointly to all supplied quantities over their
+   whole range, with the base parameters free too. The nested null is the base refitted the
+   same way. Scores, on evidence the base calibration did not use:
+
+   - **held-out bands**: two-fold cross-validation over interleaved 1/6-octave bands of every
+     quantity (fit on one half, score the squared normalised residuals of the other half): the
+     reduction ``cv_gain`` of the held-out chi-square relative to the nested null;
+   - **information criteria** on the full fit: ``delta_bic`` and ``delta_aic`` against the
+     nested null (``chi2 + k ln n`` and ``chi2 + 2 k``), penalising the added parameters.
+
+   A candidate is *accepted* when ``delta_bic < -BIC_MARGIN`` and ``cv_gain > CV_MARGIN`` and
+   its fit is plausible: no added parameter pinned at a bound away from its null value, and a
+   physical glove (positive storage and loss stiffness over the band). Accepted candidates are
+   ranked by ``cv_gain`` (most held-out evidence explained first).
+5. **Report and improve**: the ranked ``left_out``, the top candidate's spectra and the RMS
+   relative complex error of each quantity before (calibrated base) and after (base plus the top
+   effect).
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import ModuleType
+
+import numpy as np
+
+from app.physics import Model, Spectrum, paper_model
+
+from . import extensions
+from ._fit import Fit, fit, residual_vector
+from .attribute import Attribution, attribute
+from .evidence import MODEL_FUNCTIONS, Evidence, evaluate, gather, normalised_residuals
+from .locate import Mismatch, bands, locate
+from .noise import NoiseLevel
+
+__all__ = [
+    "BIC_MARGIN",
+    "CV_MARGIN",
+    "GLOVE_FREE",
+    "HAND_FREE",
+    "Candidate",
+    "Diagnosis",
+    "diagnose",
+    "rms_relative_error",
+]
+
+#: Hand parameters calibrated to the apparent mass.
+HAND_FREE = ("m1", "m2", "m_ts", "k1", "c1", "k2", "c2", "kr3", "cr3")
+#: Glove parameters calibrated to the dynamic stiffness.
+GLOVE_FREE = ("k4", "c4")
+#: A candidate must lower the BIC by more than this ("very strong" evidence, Kass & Raftery).
+BIC_MARGIN = 10.0
+#: A candidate must lower the held-out chi-square by more than this.
+CV_MARGIN = 10.0
+#: Trust-region steps of each cross-validation refit.
+CV_STEPS = 8
+
+Progress = Callable[[float, str], None]
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One candidate effect, fitted and scored.
+
+    Attributes
+    ----------
+    effect, title, applies_to : str
+        From the extension module.
+    accepted : bool
+        Whether the data support it (see `diagnose`).
+    reason : str
+        Why it was rejected (empty when accepted).
+    parameters : dict
+        Fitted values of the effect's own parameters.
+    ci95 : dict
+        Their 95 % intervals ``(low, high)``.
+    values : dict
+        Every parameter of the extended model.
+    cv_gain, delta_bic, delta_aic : float
+        Scores against the nested null (see `diagnose`).
+    chi2 : float
+        Chi-square of the full fit; ``n_points`` real residuals.
+    rms : dict
+        ``{quantity: RMS relative complex error}`` of the full fit.
+    explained : tuple of Mismatch
+        Base mismatches that no longer appear with the effect.
+    remaining : tuple of Mismatch
+        Mismatches left with the effect.
+    spectra : dict
+        ``{quantity: Spectrum}`` of the extended model on the measured grids.
+    explanation : str
+        Plain-language explanation.
+    """
+
+    effect: str
+    title: str
+    applies_to: str
+    accepted: bool
+    reason: str
+    parameters: dict
+    ci95: dict
+    values: dict
+    cv_gain: float
+    delta_bic: float
+    delta_aic: float
+    chi2: float
+    n_points: int
+    rms: dict
+    explained: tuple[Mismatch, ...]
+    remaining: tuple[Mismatch, ...]
+    spectra: dict
+    explanation: str = ""
+
+    def to_dict(self) -> dict:
+        """Return the DESIGN.md ``left_out`` entry."""
+        return {
+            "effect": self.effect,
+            "title": self.title,
+            "explanation": self.explanation,
+            "parameters": {k: float(v) for k, v in self.parameters.items()},
+            "evidence": {
+                "applies_to": self.applies_to,
+                "parameter_ci95": {k: [float(a), float(b)] for k, (a, b) in self.ci95.items()},
+                "held_out_chi2_reduction": self.cv_gain,
+                "delta_bic": self.delta_bic,
+                "delta_aic": self.delta_aic,
+                "chi2_reduced": self.chi2 / self.n_points,
+                "rms_relative_error": dict(self.rms),
+                "explained_mismatches": [m.to_dict() for m in self.explained],
+                "remaining_mismatches": [m.to_dict() for m in self.remaining],
+            },
+        }
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """Everything the diagnosis found, for the JSON object and for plotting.
+
+    Attributes
+    ----------
+    mismatches : tuple of Mismatch
+        Significant bands of the calibrated base model, strongest first.
+    attribution : Attribution or None
+        Transmissibility attribution (None when no transmissibility was supplied).
+    left_out : tuple of Candidate
+        Accepted candidates, most likely first; empty when the base explains the data.
+    candidates : tuple of Candidate
+        Every candidate tested, accepted or not, in the same ranking.
+    improvement : dict
+        ``{quantity: (before, after)}`` RMS relative complex error.
+    measured : dict
+        ``{quantity: Spectrum}`` as supplied.
+    base : dict
+        ``{quantity: Spectrum}`` of the calibrated base model on the measured grids.
+    improved : dict
+        ``{quantity: Spectrum}`` with the top effect (the base spectra when none).
+    base_params, improved_params : dict
+        Parameter values of the two models.
+    noise : dict
+        ``{quantity: NoiseLevel}`` used to normalise the residuals.
+    seconds : float
+        Wall time of the diagnosis [s].
+    """
+
+    mismatches: tuple[Mismatch, ...]
+    attribution: Attribution | None
+    left_out: tuple[Candidate, ...]
+    candidates: tuple[Candidate, ...]
+    improvement: dict
+    measured: dict
+    base: dict
+    improved: dict
+    base_params: dict
+    improved_params: dict
+    noise: dict[str, NoiseLevel] = field(repr=False)
+    seconds: float = 0.0
+
+    @property
+    def top(self) -> str:
+        """Effect id of the top-ranked candidate, ``none`` when nothing was left out."""
+        return self.left_out[0].effect if self.left_out else "none"
+
+    def to_dict(self) -> dict:
+        """Return exactly the DESIGN.md diagnosis JSON object."""
+        verdict = "none" if self.attribution is None else self.attribution.verdict
+        return {
+            "mismatches": [m.to_dict() for m in self.mismatches],
+            "attribution": {"transmissibility": verdict},
+            "left_out": [c.to_dict() for c in self.left_out],
+            "improvement": {
+                q: {"before": float(b), "after": float(a)} for q, (b, a) in self.improvement.items()
+            },
+        }
+
+
+def rms_relative_error(measured: Spectrum, predicted: np.ndarray) -> float:
+    """Return ``sqrt(mean(|predicted - measured|^2 / |measured|^2))`` [1]."""
+    return float(np.sqrt(np.mean(np.abs(predicted / measured.values - 1) ** 2)))
+
+
+def _spectra(model: Model, evidence: Evidence, params: dict, name: str) -> dict:
+    return {
+        q: Spectrum(s.freq_hz, MODEL_FUNCTIONS[q](model, s.freq_hz, params), q, name=name)
+        for q, s in evidence.spectra.items()
+    }
+
+
+def _sub(evidence: Evidence, quantities: Sequence[str]) -> Evidence:
+    return Evidence(
+        {q: evidence.spectra[q] for q in quantities}, {q: evidence.noise[q] for q in quantities}
+    )
+
+
+def _band_masks(evidence: Evidence, band_hz) -> dict:
+    lo, hi = band_hz
+    masks = {}
+    for q, s in evidence.spectra.items():
+        m = (s.freq_hz >= lo) & (s.freq_hz <= hi)
+        if m.sum() < 4:
+            raise ValueError(
+                f"{q}: fewer than 4 frequencies in the calibration band {lo:g}-{hi:g} Hz "
+                f"(data cover {s.freq_hz[0]:g}-{s.freq_hz[-1]:g} Hz)"
+            )
+        masks[q] = m
+    return masks
+
+
+def _folds(evidence: Evidence) -> list[dict]:
+    """Return two complementary ``{quantity: mask}`` folds of interleaved bands."""
+    folds = [{}, {}]
+    for q, s in evidence.spectra.items():
+        label = np.zeros(s.freq_hz.size, dtype=int)
+        for k, idx in enumerate(bands(s.freq_hz)):
+            label[idx] = k % 2
+        folds[0][q], folds[1][q] = label == 0, label == 1
+    return folds
+
+
+def _chi2(model: Model, evidence: Evidence, params: dict, masks: dict) -> float:
+    return float(np.sum(residual_vector(model, evidence, params, masks) ** 2))
+
+
+def _calibrate_base(model: Model, evidence: Evidence, band_hz, params) -> dict:
+    """Fit the hand to the apparent mass and the glove to the stiffness (paper procedure)."""
+    masks = _band_masks(evidence, band_hz)
+    start = model.resolve(params)
+    hand = _sub(evidence, ("apparent_mass",))
+    best: Fit | None = None
+    for scale in (1.0, 0.5, 2.0):
+        trial = dict(start, k1=start["k1"] * scale, kr3=start["kr3"] * scale)
+        f = fit(model, hand, trial, HAND_FREE, {"apparent_mass": masks["apparent_mass"]})
+        if best is None or f.chi2 < best.chi2:
+            best = f
+    glove = _sub(evidence, ("dynamic_stiffness",))
+    g = fit(
+        model, glove, best.values, GLOVE_FREE, {"dynamic_stiffness": masks["dynamic_stiffness"]}
+    )
+    return g.values
+
+
+def _screen(model: Model, module: ModuleType, evidence: Evidence, start: dict, masks, n_best=2):
+    """Return the best `n_best` points of the extension's grid (base parameters at `start`)."""
+    names = list(module.grid)
+    points = np.array(list(itertools.product(*(module.grid[n] for n in names))), dtype=float)
+    params = dict(start)
+    for i, n in enumerate(names):
+        params[n] = points[:, i : i + 1]
+    r = residual_vector(model, evidence, params, masks)
+    order = np.argsort(np.sum(r**2, axis=-1))[:n_best]
+    return [dict(start, **{n: float(points[j, i]) for i, n in enumerate(names)}) for j in order]
+
+
+def _implausible(module: ModuleType, model: Model, f: Fit, evidence: Evidence) -> str:
+    for name in module.PARAMETERS:
+        if name in f.at_bound:
+            lo, hi = module.PARAMETERS[name].bounds
+            at = lo if abs(f.values[name] - lo) <= abs(f.values[name] - hi) else hi
+            if at != module.null[name]:
+                return f"{name} = {f.values[name]:.4g} {module.PARAMETERS[name].unit} at its bound"
+    s = evidence.spectra["dynamic_stiffness"]
+    k = MODEL_FUNCTIONS["dynamic_stiffness"](model, s.freq_hz, f.values)
+    if module.applies_to == "glove" and (np.any(k.real <= 0) or np.any(k.imag < 0)):
+        return "the fitted glove has a negative storage or loss stiffness"
+    return ""
+
+
+def _cross_validate(model, evidence, start, free, folds) -> float:
+    """Return the held-out chi-square of two-fold band cross-validation.
+
+    Each fold refines the full fit `start` locally (a few trust-region steps), so that it stays
+    in the same basin: the held-out score then measures how well the fitted shape predicts
+    bands it was not fitted to, not whether a resonance can be hidden in a gap.
+    """
+    total = 0.0
+    for train, test in (folds, folds[::-1]):
+        f = fit(model, evidence, start, free, train, max_nfev=CV_STEPS)
+        total += _chi2(model, evidence, f.values, test)
+    return total
+
+
+def diagnose(
+    data: Mapping[str, Spectrum],
+    model: Model | None = None,
+    progress: Progress | None = None,
+    band_hz: tuple[float, float] = (20.0, 200.0),
+    params: Mapping[str, float] | None = None,
+    effects: Sequence[str] | None = None,
+) -> Diagnosis:
+    """Find what the base model leaves out of the measured spectra, add it and refit.
+
+    Parameters
+    ----------
+    data : mapping
+        ``{quantity: Spectrum}``: ``apparent_mass`` and ``dynamic_stiffness`` required,
+        ``transmissibility`` optional (and most informative).
+    model : Model, optional
+        The base model; default the paper's (`app.physics.paper_model`).
+    progress : callable, optional
+        ``progress(fraction, message)`` called as the work proceeds.
+    band_hz : (float, float)
+        Calibration band of the base model [Hz] (the paper's 20-200 Hz).
+    params : mapping, optional
+        Starting (and fixed, for parameters that are not calibrated) base parameter values.
+    effects : sequence of str, optional
+        Candidate effect ids to test; default every extension.
+
+    Returns
+    -------
+    Diagnosis
+    """
+    t0 = time.perf_counter()
+    report = progress or (lambda fraction, message: None)
+    model = model or paper_model()
+    evidence = gather(data)
+    modules = (
+        extensions.discover() if effects is None else tuple(extensions.get(e) for e in effects)
+    )
+    report(0.0, "calibrating the base model")
+    base_params = _calibrate_base(model, evidence, band_hz, params)
+    base_pred = evaluate(model, evidence, base_params)
+    mismatches = locate(evidence, normalised_residuals(evidence, base_pred))
+    tr_mismatch = any(m.quantity == "transmissibility" for m in mismatches)
+    attribution = attribute(evidence, model, base_params, tr_mismatch)
+    base_spectra = _spectra(model, evidence, base_params, model.name)
+    before = {q: rms_relative_error(evidence.spectra[q], v) for q, v in base_pred.items()}
+    candidates: list[Candidate] = []
+    if mismatches:
+        candidates = _test_candidates(model, evidence, base_params, mismatches, modules, report)
+    left_out = tuple(c for c in candidates if c.accepted)
+    if left_out:
+        top = left_out[0]
+        improved, improved_params = top.spectra, top.values
+        after = top.rms
+    else:
+        improved, improved_params, after = base_spectra, base_params, before
+    report(1.0, "done")
+    return Diagnosis(
+        mismatches=mismatches,
+        attribution=attribution,
+        left_out=left_out,
+        candidates=tuple(candidates),
+        improvement={q: (before[q], after[q]) for q in before},
+        measured=dict(evidence.spectra),
+        base=base_spectra,
+        improved=improved,
+        base_params=base_params,
+        improved_params=improved_params,
+        noise=dict(evidence.noise),
+        seconds=time.perf_counter() - t0,
+    )
+
+
+def _test_candidates(model, evidence, base_params, mismatches, modules, report):
+    from .report import explain
+
+    everything = {q: np.ones(s.freq_hz.size, bool) for q, s in evidence.spectra.items()}
+    folds = _folds(evidence)
+    free = HAND_FREE + GLOVE_FREE
+    n = sum(2 * int(m.sum()) for m in everything.values())
+    report(0.1, "refitting the base model to all measurements (nested null)")
+    null_fit = fit(model, evidence, base_params, free, everything)
+    null_cv = _cross_validate(model, evidence, null_fit.values, free, folds)
+    out = []
+    for i, module in enumerate(modules):
+        report(0.15 + 0.8 * i / len(modules), f"testing {module.name}")
+        ext = module.apply(model)
+        start = dict(null_fit.values, **module.null)
+        ext_free = free + tuple(module.PARAMETERS)
+        best: Fit | None = None
+        for trial in _screen(ext, module, evidence, start, everything):
+            f = fit(ext, evidence, trial, ext_free, everything)
+            if best is None or f.chi2 < best.chi2:
+                best = f
+        cv = _cross_validate(ext, evidence, best.values, ext_free, folds)
+        k = len(module.PARAMETERS)
+        gain = null_cv - cv
+        d_chi2 = best.chi2 - null_fit.chi2
+        d_bic, d_aic = d_chi2 + k * np.log(n), d_chi2 + 2 * k
+        reason = _implausible(module, ext, best, evidence)
+        if not reason and d_bic >= -BIC_MARGIN:
+            reason = f"the information criterion does not support it (delta BIC {d_bic:.1f})"
+        if not reason and gain <= CV_MARGIN:
+            reason = f"it does not improve the held-out bands (held-out gain {gain:.1f})"
+        pred = evaluate(ext, evidence, best.values)
+        remaining = locate(evidence, normalised_residuals(evidence, pred))
+        explained = tuple(m for m in mismatches if not any(m.overlaps(r) for r in remaining))
+        cand = Candidate(
+            effect=module.name,
+            title=module.title,
+            applies_to=module.applies_to,
+            accepted=not reason,
+            reason=reason,
+            parameters={p: best.values[p] for p in module.PARAMETERS},
+            ci95={p: best.ci95[p] for p in module.PARAMETERS},
+            values=best.values,
+            cv_gain=float(gain),
+            delta_bic=float(d_bic),
+            delta_aic=float(d_aic),
+            chi2=best.chi2,
+            n_points=best.n_points,
+            rms={q: rms_relative_error(evidence.spectra[q], v) for q, v in pred.items()},
+            explained=explained,
+            remaining=remaining,
+            spectra=_spectra(ext, evidence, best.values, ext.name),
+        )
+        out.append(cand)
+    out.sort(key=lambda c: (not c.accepted, -c.cv_gain))
+    from dataclasses import replace
+
+    return [replace(c, explanation=explain(c, mismatches, modules_by_name(c.effect))) for c in out]
+
+
+def modules_by_name(effect: str) -> ModuleType:
+    """Return the extension module of `effect`."""
+    return extensions.get(effect)

@@ -1,0 +1,66 @@
+"""Glove viscoelasticity: a fractional-derivative (power-law) term beyond Kelvin-Voigt.
+
+Physics: foams and gels are not Kelvin-Voigt solids: their storage stiffness rises slowly with
+frequency and their loss factor is nearly constant, where Kelvin-Voigt has a constant stiffness
+and a loss growing in proportion to frequency. A fractional Kelvin-Voigt element adds
+``k_frac * (i omega / omega_r)^beta`` (``omega_r = 2 pi 100 rad/s``, ``0 < beta < 1``) in
+parallel with ``k4 + i omega c4``: ``beta`` near 0 behaves like extra stiffness, near 1 like a
+dashpot; in between it is the power-law relaxation of polymer foams.
+
+Measurement changed: the glove dynamic stiffness, and through the glove the transmissibility;
+the apparent mass is unchanged.
+
+Signature: ``apply(model) -> Model`` adding ``k_frac`` [N/m] (the term's modulus at 100 Hz;
+negative values soften the spring) and ``beta_frac`` [1].
+Null: ``k_frac = 0`` (the Kelvin-Voigt glove exactly).
+
+Reference: Bagley & Torvik (1983), J. Rheol. 27, 201 (fractional calculus model of
+viscoelasticity); Dong et al. (2009) on glove material dynamic stiffness.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.physics import Model, Parameter, ParameterTable
+
+__all__ = ["PARAMETERS", "apply", "applies_to", "grid", "measurement", "name", "null", "physics"]
+__all__ += ["OMEGA_REF", "title"]
+
+name = "glove_viscoelasticity"
+title = "Frequency-dependent glove stiffness and damping (fractional Kelvin-Voigt)"
+applies_to = "glove"
+measurement = "glove dynamic stiffness (and, through the glove, transmissibility)"
+physics = (
+    "viscoelastic glove material whose stiffness and damping change with frequency (a "
+    "fractional Kelvin-Voigt law), where the paper's Kelvin-Voigt glove has a constant spring "
+    "and a viscous dashpot"
+)
+
+#: Reference angular frequency of the fractional term [rad/s].
+OMEGA_REF = 2 * np.pi * 100.0
+
+PARAMETERS = ParameterTable(
+    [
+        Parameter("k_frac", "N/m", 0.0, (-2e4, 2e5), "fractional term at 100 Hz", "other", False),
+        Parameter("beta_frac", "1", 0.3, (0.0, 1.0), "fractional order", "other", False),
+    ]
+)
+
+null = {"k_frac": 0.0, "beta_frac": 0.3}
+
+grid = {
+    "k_frac": (-500.0, -150.0, 150.0, 500.0, 1500.0, 5000.0),
+    "beta_frac": (0.05, 0.2, 0.4, 0.6, 0.8),
+}
+
+
+def apply(model: Model) -> Model:
+    """Return `model` with the fractional term added to its glove law."""
+    base = model.glove
+
+    def glove(omega, p):
+        term = (1j * omega / OMEGA_REF) ** p["beta_frac"]
+        return base(omega, p) + p["k_frac"] * term
+
+    return model.extend(name, PARAMETERS, glove=glove)

@@ -1,0 +1,85 @@
+"""Tissue layer: the palm tissue as two compliant layers in series, with a mass between them.
+
+Physics: the paper lumps the palm's soft tissue into one mass ``m_ts`` on one spring and damper
+``k1, c1``. Real palm tissue is layered (skin, subcutaneous fat, muscle). This extension splits
+the tissue element ``k1 + i omega c1`` into an outer and an inner layer in series with a tissue
+mass ``m_layer`` between them: the outer layer takes the share ``q_layer`` of the compliance
+(``(k1 + i omega eta_layer c1) / q_layer``), the inner one the rest (``(k1 + i omega c1) /
+(1 - q_layer)``), so that with a massless middle node and equal damping ratios the series
+combination is exactly the paper's element. The middle mass adds a second tissue resonance
+(typically 60-300 Hz) to the apparent mass.
+
+Measurement changed: the apparent mass at the palm, above all above 30 Hz, and through the hand
+the glove transmissibility; the glove dynamic stiffness is unchanged.
+
+Signature: ``apply(model) -> Model`` adding ``m_layer`` [kg], ``q_layer`` [1] (outer share of
+the compliance), ``eta_layer`` [1] (outer damping factor). It replaces the base hand's element
+``k1/c1`` between ``ts`` and ``z1``. Null: ``m_layer = 0``, ``eta_layer = 1`` (any ``q_layer``).
+
+Reference: Wu, Dong et al., J. Biomech. 37 (2004) 1921 (multi-layer finger tissue); Dong et
+al., J. Sound Vib. 2005, on palm tissue layers and hand-arm apparent mass.
+"""
+
+from __future__ import annotations
+
+from app.physics import Model, Parameter, ParameterTable, complex_element
+
+__all__ = ["PARAMETERS", "apply", "applies_to", "grid", "measurement", "name", "null", "physics"]
+__all__ += ["title"]
+
+name = "tissue_layer"
+title = "A further tissue layer at the contact"
+applies_to = "hand"
+measurement = "apparent mass (and, through the hand, transmissibility)"
+physics = (
+    "a second compliant layer of palm tissue with its own mass, in series with the contact "
+    "tissue that the paper models as a single mass on one spring"
+)
+
+PARAMETERS = ParameterTable(
+    [
+        Parameter(
+            "m_layer", "kg", 0.0, (0.0, 0.2), "mass between the tissue layers", "mass", False
+        ),
+        Parameter(
+            "q_layer",
+            "1",
+            0.5,
+            (0.02, 0.98),
+            "outer layer's share of the compliance",
+            "other",
+            False,
+        ),
+        Parameter("eta_layer", "1", 1.0, (0.01, 100.0), "outer layer damping factor", "other"),
+    ]
+)
+
+null = {"m_layer": 0.0, "q_layer": 0.5, "eta_layer": 1.0}
+
+grid = {
+    "m_layer": (0.003, 0.01, 0.03, 0.08),
+    "q_layer": (0.15, 0.5, 0.85),
+    "eta_layer": (0.2, 1.0, 5.0),
+}
+
+
+def apply(model: Model) -> Model:
+    """Return `model` with the tissue element ``k1/c1`` split into two layers and a mass."""
+    base = model.hand
+
+    def hand(p):
+        q, eta = p["q_layer"], p["eta_layer"]
+        outer = complex_element(
+            "outer", ("ts", "layer"), lambda w: (p["k1"] + 1j * w * eta * p["c1"]) / q
+        )
+        inner = complex_element(
+            "inner", ("layer", "z1"), lambda w: (p["k1"] + 1j * w * p["c1"]) / (1 - q)
+        )
+        return base(p).with_changes(
+            dofs=("layer",),
+            mass={("layer", "layer"): p["m_layer"]},
+            elements=(outer, inner),
+            remove=("k1/c1",),
+        )
+
+    return model.extend(name, PARAMETERS, hand=hand)
