@@ -6,6 +6,7 @@ import logging
 
 import numpy as np
 
+from app.demo import demo_dataset_paths
 from app.io import read_spectrum
 from app.physics import Spectrum
 from app.store import DatasetRecord, Store
@@ -43,7 +44,7 @@ def spectrum_from_json(body: DatasetJSON, max_points: int) -> tuple[Spectrum, li
     else:
         if np.any(a["magnitude"] < 0):
             i = int(np.flatnonzero(a["magnitude"] < 0)[0])
-            raise ValueError(f"magnitude[{i}] = {a['magnitude'][i]!r} is negative")
+            raise ValueError(f"magnitude[{i}] = {float(a['magnitude'][i])!r} is negative")
         values = a["magnitude"] * np.exp(1j * np.deg2rad(a["phase_deg"]))
     warnings = []
     order = np.argsort(f, kind="stable")
@@ -53,7 +54,9 @@ def spectrum_from_json(body: DatasetJSON, max_points: int) -> tuple[Spectrum, li
     dup = np.flatnonzero(np.diff(fs) == 0)
     if dup.size:
         i, j = sorted(order[dup[0] : dup[0] + 2])
-        raise ValueError(f"frequency_hz[{j}] = {fs[dup[0]]!r} Hz duplicates frequency_hz[{i}]")
+        raise ValueError(
+            f"frequency_hz[{j}] = {float(fs[dup[0]])!r} Hz duplicates frequency_hz[{i}]"
+        )
     spectrum = Spectrum(
         fs,
         values[order],
@@ -84,8 +87,6 @@ def summary(record: DatasetRecord) -> dict:
 
 def seed_demo(store: Store) -> dict[str, DatasetRecord]:
     """Store the bundled demo datasets once (idempotent); return them by quantity."""
-    from app.demo import demo_dataset_paths
-
     out = {}
     for quantity, path in demo_dataset_paths().items():
         key = f"demo:{quantity}"
@@ -101,6 +102,7 @@ def seed_demo(store: Store) -> dict[str, DatasetRecord]:
             name=path.name,
             subject="demo",
             filename=path.name,
+            warnings=spectrum.meta.get("warnings", []),
             demo_key=key,
         )
         _LOG.info("stored demo dataset %s (%s)", path.name, quantity)
