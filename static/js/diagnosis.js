@@ -65,7 +65,10 @@ export function describeDiagnosis(result, spec) {
       p.append(
         "Fitted: ",
         fitted
-          .map(([n, v]) => `${n} = ${formatValue(v)}${spec(n) && spec(n).unit ? ` ${spec(n).unit}` : ""}`)
+          .map(([n, v]) => {
+            const unit = spec(n) ? spec(n).unit : "";
+            return `${n} = ${formatValue(v)}${unit && unit !== "1" ? ` ${unit}` : ""}`;
+          })
           .join(", "),
         ".",
       );

@@ -18,6 +18,7 @@ const state = {
   summaries: new Map(), // dataset id -> DatasetSummary
   spectra: new Map(), // dataset id -> full dataset (cached for the fit errors)
   prediction: null,
+  measured: null, // measured curves, impedance model and measured ISO rating of the datasets
   calibration: { hand: null, glove: null },
   lastCalibration: null, // parameter values after the latest calibration
   diagnosis: null,
@@ -209,24 +210,46 @@ function schedulePredict(delay = 5) {
   predictTimer = setTimeout(runPredict, delay);
 }
 
+/**
+ * Predict and redraw. The measured curves, the impedance model and the measured ISO rating do
+ * not depend on the sliders: they are fetched once per choice of datasets, so a slider move
+ * asks only for the model (a small, fast response).
+ */
 async function runPredict() {
   if (!params) return;
   if (predictController) predictController.abort();
   const controller = new AbortController();
   predictController = controller;
+  const datasets = selectedDatasets();
+  const key = JSON.stringify(datasets);
+  const needMeasured = !state.measured || state.measured.key !== key;
   const body = {
     parameters: params.overrides(),
     extensions: params.activeExtensions(),
     grid: grid(),
-    datasets: selectedDatasets(),
   };
+  if (needMeasured && Object.keys(datasets).length) body.datasets = datasets;
   try {
-    const prediction = await api("POST", "/api/predict", body, { signal: controller.signal });
+    const response = await api("POST", "/api/predict", body, { signal: controller.signal });
     if (controller !== predictController) return;
+    if (needMeasured) {
+      state.measured = {
+        key,
+        measured: response.measured || {},
+        impedance_transmissibility: response.impedance_transmissibility || null,
+        iso10819_measured: response.iso10819_measured || null,
+        errors: response.errors || {},
+      };
+    }
+    const prediction = {
+      ...response,
+      measured: state.measured.measured,
+      impedance_transmissibility: state.measured.impedance_transmissibility,
+      iso10819_measured: state.measured.iso10819_measured,
+    };
     state.prediction = prediction;
     // The transmissibility follows the slider first; the other figures follow right after.
     await draw("transmissibility", prediction, state.diagnosis);
-    renderTrErrors(prediction);
     renderIso(prediction);
     clearTimeout(secondaryTimer);
     secondaryTimer = setTimeout(() => {
@@ -238,12 +261,6 @@ async function runPredict() {
   } catch (error) {
     reportError(error, "Prediction");
   }
-}
-
-function renderTrErrors(prediction) {
-  const e = prediction.errors && prediction.errors.transmissibility;
-  $("tr-fit-error").textContent = e ? percent(e.model_rms_relative) : "–";
-  $("impedance-fit-error").textContent = e && e.impedance_rms_relative != null ? percent(e.impedance_rms_relative) : "–";
 }
 
 function percent(x) {
@@ -281,41 +298,48 @@ function rmsRelative(model, measured) {
   return n ? Math.sqrt(sum / n) : NaN;
 }
 
-/** Error of the current model against the selected AM and K datasets, at the measured frequencies. */
+const FIT_ERROR_IDS = {
+  apparent_mass: "hand-fit-error",
+  dynamic_stiffness: "glove-fit-error",
+  transmissibility: "tr-fit-error",
+};
+
+/** Error of the current model against each selected dataset, at the measured frequencies. */
+async function fitError(q, signal) {
+  const el = $(FIT_ERROR_IDS[q]);
+  const id = state.datasets[q];
+  if (!id) {
+    el.textContent = "–";
+    delete el.dataset.value;
+    return;
+  }
+  const measured = await dataset(id);
+  const prediction = await api(
+    "POST",
+    "/api/predict",
+    {
+      parameters: params.overrides(),
+      extensions: params.activeExtensions(),
+      frequency_hz: measured.frequency_hz,
+    },
+    { signal },
+  );
+  if (signal.aborted) return;
+  const error = rmsRelative(prediction.model[q], measured);
+  el.textContent = percent(error);
+  el.dataset.value = String(error);
+}
+
 async function updateFitErrors() {
   if (fitController) fitController.abort();
   const controller = new AbortController();
   fitController = controller;
-  const targets = { apparent_mass: "hand-fit-error", dynamic_stiffness: "glove-fit-error" };
-  for (const [q, elementId] of Object.entries(targets)) {
-    const el = $(elementId);
-    const id = state.datasets[q];
-    if (!id) {
-      el.textContent = "–";
-      delete el.dataset.value;
-      continue;
-    }
-    try {
-      const measured = await dataset(id);
-      const prediction = await api(
-        "POST",
-        "/api/predict",
-        {
-          parameters: params.overrides(),
-          extensions: params.activeExtensions(),
-          frequency_hz: measured.frequency_hz,
-        },
-        { signal: controller.signal },
-      );
-      if (controller !== fitController) return;
-      const error = rmsRelative(prediction.model[q], measured);
-      el.textContent = percent(error);
-      el.dataset.value = String(error);
-    } catch (error) {
-      if (error.name === "AbortError") return;
-      reportError(error, "Fit error");
-    }
-  }
+  const impedance = state.measured && state.measured.errors.transmissibility;
+  $("impedance-fit-error").textContent = percent(impedance && impedance.impedance_rms_relative);
+  const results = await Promise.allSettled(
+    Object.keys(FIT_ERROR_IDS).map((q) => fitError(q, controller.signal)),
+  );
+  for (const r of results) if (r.status === "rejected") reportError(r.reason, "Fit error");
 }
 
 // ---------------------------------------------------------------- ISO 10819 card
@@ -445,8 +469,49 @@ function renderDiagnosis() {
   adopt.hidden = true;
   if (!result) return;
   box.append(describeDiagnosis(result, (name) => params.spec(name)));
-  const improved = result.improved_model;
-  adopt.hidden = !(improved && (improved.extensions || []).length);
+  const improved = improvedModel(result);
+  adopt.hidden = !(improved && improved.extensions.length);
+}
+
+/**
+ * The model the diagnosis proposes: the API's `improved_model`, or else the top `left_out`
+ * effect with its fitted parameters on top of the current sliders.
+ */
+function improvedModel(result) {
+  if (!result) return null;
+  if (result.improved_model) {
+    return {
+      extensions: result.improved_model.extensions || [],
+      parameters: result.improved_model.parameters || {},
+    };
+  }
+  const top = (result.left_out || [])[0];
+  return top ? { extensions: [top.effect], parameters: top.parameters || {} } : null;
+}
+
+/**
+ * Before/after curves of a diagnosis: the API's `curves`, or else the model without and with
+ * the proposed effect, predicted on the plot grid.
+ */
+async function diagnosisCurves(result, baseParameters) {
+  if (result.curves) return result.curves;
+  const improved = improvedModel(result);
+  if (!improved || !improved.extensions.length) return null;
+  const body = { grid: grid() };
+  const [base, after] = await Promise.all([
+    api("POST", "/api/predict", { ...body, parameters: baseParameters }),
+    api("POST", "/api/predict", {
+      ...body,
+      parameters: { ...baseParameters, ...improved.parameters },
+      extensions: improved.extensions,
+    }),
+  ]);
+  return Object.fromEntries(
+    QUANTITIES.map((q) => [
+      q,
+      { frequency_hz: base.frequency_hz, base: base.model[q], improved: after.model[q] },
+    ]),
+  );
 }
 
 async function diagnose(button) {
@@ -464,11 +529,13 @@ async function diagnose(button) {
   stage.textContent = "queued";
   state.diagnosis = null;
   renderDiagnosis();
+  const baseParameters = params.overrides();
   try {
     const { job_id: jobId } = await api("POST", "/api/diagnose", {
       datasets,
-      parameters: params.overrides(),
+      parameters: baseParameters,
     });
+    $("diagnosis-card").dataset.jobId = jobId;
     let job;
     for (;;) {
       job = await api("GET", `/api/jobs/${jobId}`);
@@ -479,7 +546,8 @@ async function diagnose(button) {
     }
     if (job.status === "failed") throw new Error(job.error || "the diagnosis failed");
     bar.value = 1;
-    state.diagnosis = job.result;
+    const curves = await diagnosisCurves(job.result, baseParameters);
+    state.diagnosis = curves ? { ...job.result, curves } : job.result;
     renderDiagnosis();
     status("Diagnosis finished.");
     if (state.prediction) for (const q of QUANTITIES) draw(q, state.prediction, state.diagnosis);
@@ -492,7 +560,7 @@ async function diagnose(button) {
 }
 
 function adoptImproved() {
-  const improved = state.diagnosis && state.diagnosis.improved_model;
+  const improved = improvedModel(state.diagnosis);
   if (!improved) return;
   params.setExtensions(improved.extensions);
   params.setValues(improved.parameters);

@@ -16,8 +16,8 @@ const STYLE = {
   model: { name: "model", color: "#1f5fbf", dash: "solid", width: 2.5 },
   measured: { name: "measured", color: "#444444", dash: "solid", width: 1.5, markers: true },
   impedance: { name: "impedance model", color: "#d9730d", dash: "dash", width: 2 },
-  before: { name: "diagnosis: base model", color: "#8a8a8a", dash: "dot", width: 2 },
-  after: { name: "diagnosis: improved model", color: "#2a9d55", dash: "dashdot", width: 2.5 },
+  before: { name: "before: without the effect", color: "#8a8a8a", dash: "dot", width: 2 },
+  after: { name: "after: with the effect", color: "#2a9d55", dash: "dashdot", width: 2.5 },
 };
 
 const BAND_COLOURS = {
@@ -76,6 +76,7 @@ function layout(quantity, bands) {
   if (!label.logY) yaxis.rangemode = "tozero";
   const shapes = [];
   const annotations = [];
+  const labels = new Map(); // one label per band, naming every kind of mismatch in it
   for (const band of bands) {
     const fill = BAND_COLOURS[band.kind] || BAND_COLOURS.magnitude_under;
     for (const yref of ["y domain", "y2 domain"]) {
@@ -92,15 +93,21 @@ function layout(quantity, bands) {
         layer: "below",
       });
     }
+    const key = `${band.f_low_hz}-${band.f_high_hz}`;
+    if (!labels.has(key)) labels.set(key, { band, kinds: [] });
+    labels.get(key).kinds.push(KIND_SHORT[band.kind] || band.kind);
+  }
+  for (const { band, kinds } of labels.values()) {
     annotations.push({
       xref: "x",
       yref: "y domain",
-      x: Math.log10(Math.sqrt(band.f_low_hz * band.f_high_hz)),
+      x: Math.log10(Math.sqrt(band.f_low_hz * band.f_high_hz)), // log axes place annotations in log10
       y: 1,
       yanchor: "top",
       showarrow: false,
-      text: `mismatch: ${KIND_SHORT[band.kind] || band.kind}`,
+      text: `mismatch: ${kinds.join(", ")}`,
       font: { size: 11, color: "#a0302c" },
+      bgcolor: "rgba(255,255,255,0.7)",
     });
   }
   return {

@@ -234,9 +234,30 @@ def test_diagnosis_shows_a_finding(page, server, spectrum_files):
     assert page.locator("#diagnosis-headline").count(), page.locator("#status").inner_text()
     assert page.locator("#diagnosis-headline").inner_text().strip()
     assert page.locator("#diagnosis-progress").evaluate("p => p.value") == 1
-    if page.locator("#adopt-improved").is_visible():
+    job_id = page.locator("#diagnosis-card").get_attribute("data-job-id")
+    result = httpx.get(f"{server}/api/jobs/{job_id}").json()["result"]
+    # every mismatch band is shaded on its quantity's plot
+    for m in result["mismatches"]:
+        shapes = page.evaluate(
+            "d => document.getElementById(d).layout.shapes.map((s) => [s.x0, s.x1])",
+            f"plot-{m['quantity']}",
+        )
+        assert [m["f_low_hz"], m["f_high_hz"]] in shapes, m
+    if result["left_out"]:
+        top = result["left_out"][0]
+        assert top["title"] in page.locator("#diagnosis-headline").inner_text()
+        # before/after curves, then adopt the improved model: its extension is switched on
+        after = page.evaluate(TRACE_Y, ["plot-transmissibility", "after-mag"])
+        assert after and len(after) > 10
+        before_tr = model_tr(page)
         page.click("#adopt-improved")
-        page.wait_for_function("document.querySelectorAll('input[name=extension]:checked').length")
+        assert page.locator(f"#ext-{top['effect']}").is_checked()
+        for name, value in top["parameters"].items():
+            shown = float(page.locator(f"#value-{name}").input_value())
+            assert shown == pytest.approx(value, rel=1e-5), name
+        wait_tr_change(page, before_tr)
+    else:
+        assert "nothing is missing" in page.locator("#diagnosis-headline").inner_text()
     screenshot(page, "05-diagnosed")
 
 
