@@ -201,8 +201,11 @@ function selectedDatasets() {
   return Object.fromEntries(Object.entries(state.datasets).filter(([, id]) => id));
 }
 
+const MAX_STALE_ABORTS = 3;
 let predictTimer = null;
-let predictController = null;
+let predictController = null; // the request in flight
+let predictPending = false; // an input arrived while a request had to be let finish
+let staleAborts = 0;
 let secondaryTimer = null;
 
 function schedulePredict(delay = 5) {
@@ -217,7 +220,16 @@ function schedulePredict(delay = 5) {
  */
 async function runPredict() {
   if (!params) return;
-  if (predictController) predictController.abort();
+  if (predictController) {
+    // A newer input makes the request in flight stale: cancel it. While a slider is dragged
+    // faster than the server answers, let every fourth request finish so the curve keeps up.
+    if (staleAborts >= MAX_STALE_ABORTS) {
+      predictPending = true;
+      return;
+    }
+    predictController.abort();
+    staleAborts += 1;
+  }
   const controller = new AbortController();
   predictController = controller;
   const datasets = selectedDatasets();
@@ -232,6 +244,8 @@ async function runPredict() {
   try {
     const response = await api("POST", "/api/predict", body, { signal: controller.signal });
     if (controller !== predictController) return;
+    predictController = null;
+    staleAborts = 0;
     if (needMeasured) {
       state.measured = {
         key,
@@ -259,7 +273,12 @@ async function runPredict() {
     }, 0);
     scheduleFitErrors();
   } catch (error) {
+    if (controller === predictController) predictController = null;
     reportError(error, "Prediction");
+  }
+  if (predictPending && !predictController) {
+    predictPending = false;
+    schedulePredict(0);
   }
 }
 

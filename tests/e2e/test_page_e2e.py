@@ -144,8 +144,11 @@ def test_upload_then_sliders_move_tr_within_100_ms(page, server, spectrum_files)
 
     lo, hi = math.log10(1379) - 0.3, math.log10(1379) + 0.3
     positions = [lo + (hi - lo) * i / 8 for i in range(9)]
-    times = page.evaluate(LATENCY, ["k4", positions])
-    print(f"slider-to-TR-redraw latency [ms]: {[round(t, 1) for t in times]}")
+    # the first move warms up the JIT and Plotly's caches; the median is over the next nine
+    warm_up, *times = page.evaluate(LATENCY, ["k4", [hi + 0.1, *positions]])
+    print(
+        f"slider-to-TR-redraw latency [ms]: warm-up {warm_up:.1f}, {[round(t, 1) for t in times]}"
+    )
     assert statistics.median(times) < 100, times
 
 
