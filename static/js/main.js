@@ -121,7 +121,8 @@ async function uploadFile(q, file) {
     datasetsChanged();
   } catch (error) {
     if (error instanceof ApiError) {
-      showDataError(q, `${file.name}: ${error.message}`);
+      const message = error.message.startsWith(file.name) ? error.message : `${file.name}: ${error.message}`;
+      showDataError(q, message);
       status(`${file.name} was refused; see the message under ${LABELS[q].title}.`, "error");
     } else reportError(error, "Upload");
   }
@@ -368,7 +369,8 @@ function renderIsoRow(prefix, rating) {
   if (!rating) {
     $(`${prefix}-trm`).textContent = "–";
     $(`${prefix}-trh`).textContent = "–";
-    verdict.textContent = prefix.endsWith("measured") ? "needs TR over 22.4–1413 Hz" : "–";
+    const measuredTr = prefix.endsWith("measured") && state.datasets.transmissibility;
+    verdict.textContent = measuredTr ? "needs TR over 22.4–1413 Hz" : "–";
     verdict.className = "";
     return;
   }
