@@ -65,7 +65,7 @@ export function formatDetail(detail) {
 export async function api(method, path, body = undefined, { signal } = {}) {
   const headers = { Accept: "application/json" };
   const token = getToken();
-  if (token && method !== "GET") headers.Authorization = `Bearer ${token}`;
+  if (token) headers.Authorization = `Bearer ${token}`;
   const init = { method, headers, signal };
   if (body instanceof FormData) {
     init.body = body;

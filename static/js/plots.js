@@ -111,7 +111,7 @@ function layout(quantity, bands) {
     });
   }
   return {
-    margin: { l: 64, r: 12, t: 24, b: 76 },
+    margin: { l: 64, r: 12, t: 34, b: 76 },
     height: 420,
     showlegend: true,
     legend: { orientation: "h", x: 0, y: -0.16, yanchor: "top", font: { size: 11 } },

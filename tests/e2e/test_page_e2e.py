@@ -326,8 +326,12 @@ def test_downloads_csv_json_png(page, server, spectrum_files):
     assert Path(info.value.path()).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_tablet_layout_screenshot(browser, server, spectrum_files):
-    context = browser.new_context(viewport={"width": 820, "height": 1180}, has_touch=True)
+@pytest.mark.parametrize(
+    ("name", "width", "height"),
+    [("laptop", 1280, 800), ("tablet-landscape", 1180, 820), ("tablet", 820, 1180)],
+)
+def test_layout_fits_laptop_and_tablet(browser, server, spectrum_files, name, width, height):
+    context = browser.new_context(viewport={"width": width, "height": height}, has_touch=True)
     page = context.new_page()
     errors = []
     page.on("console", lambda m: m.type == "error" and errors.append(m.text))
@@ -335,9 +339,10 @@ def test_tablet_layout_screenshot(browser, server, spectrum_files):
     try:
         open_app(page, server)
         upload_files(page, spectrum_files)
-        width = page.evaluate("document.documentElement.scrollWidth")
-        assert width <= 820, "no horizontal scrolling on a tablet"
-        screenshot(page, "06-tablet")
+        assert page.evaluate("document.documentElement.scrollWidth") <= width, "no sideways scroll"
+        plot_width = page.locator("#plot-transmissibility").bounding_box()["width"]
+        assert plot_width >= 380, f"the TR plot is only {plot_width} px wide"
+        screenshot(page, f"06-{name}")
         assert not errors
     finally:
         context.close()
