@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
 from dataclasses import dataclass
 from functools import cache
 from types import ModuleType
 
+from app.diagnose.extensions import discover
 from app.physics import GLOVE_PARAMETERS, Model, ParameterTable, paper_model
 
 __all__ = ["ExtensionSpec", "extensions", "model_info", "model_with"]
@@ -32,32 +31,12 @@ class ExtensionSpec:
         return self.module.apply(model)
 
 
-def _table_of(module: ModuleType) -> ParameterTable:
-    tables = [v for v in vars(module).values() if isinstance(v, ParameterTable)]
-    if len(tables) != 1:
-        raise RuntimeError(f"extension {module.__name__} must define one ParameterTable")
-    return tables[0]
-
-
 @cache
 def extensions() -> dict[str, ExtensionSpec]:
-    """Return every extension module of ``app.diagnose.extensions`` by effect id."""
-    try:
-        package = importlib.import_module("app.diagnose.extensions")
-    except ModuleNotFoundError as exc:  # the diagnosis package is not part of this build
-        if exc.name not in {"app.diagnose", "app.diagnose.extensions"}:
-            raise
-        return {}
-    out = {}
-    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{package.__name__}.{info.name}")
-        spec = ExtensionSpec(
-            module.name, module.title, module.applies_to, _table_of(module), module
-        )
-        out[spec.name] = spec
-    return out
+    """Return every candidate physics extension (`app.diagnose.extensions`) by effect id."""
+    return {
+        m.name: ExtensionSpec(m.name, m.title, m.applies_to, m.PARAMETERS, m) for m in discover()
+    }
 
 
 @cache

@@ -23,10 +23,6 @@ schema = schemathesis.pytest.from_fixture("api_schema")
 @schema.parametrize()
 @settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck))
 def test_api_conforms_to_its_schema(case):
-    from app.web.routes.diagnose import diagnose
-
-    if diagnose is None and case.operation.path == "/api/diagnose":
-        pytest.skip("POST /api/diagnose needs the diagnose branch (app.diagnose), not merged yet")
     # Every check but positive_data_acceptance: the schema cannot say that, say, real and imag
     # need as many values as frequency_hz; such requests are rightly refused with 422.
     case.call_and_validate(

@@ -2,34 +2,39 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
+import numpy as np
 from fastapi import APIRouter, HTTPException, Request
 
-from app.physics import Model, ParameterTable, paper_model
+from app.diagnose import Diagnosis, diagnose
+from app.physics import paper_model
 from app.store import JobRecord
 
+from ..convert import complex_dict
 from ..deps import StoreDep, load_spectrum
 from ..schemas import DiagnoseRequest, ErrorResponse, Job, JobCreated
 
-try:
-    from app.diagnose import diagnose
-except ModuleNotFoundError as _exc:  # until the diagnose branch is merged
-    if _exc.name != "app.diagnose":
-        raise
-    diagnose = None
-
-__all__ = ["router"]
+__all__ = ["result_dict", "router"]
 
 router = APIRouter(tags=["diagnosis"])
 
 
-def _model_from(parameters: dict) -> Model:
-    """Return the paper model whose defaults are the given parameter values (validated)."""
-    base = paper_model()
-    values = base.resolve(parameters)
-    table = ParameterTable(replace(p, default=values[p.name]) for p in base.params.values())
-    return replace(base, params=table)
+def result_dict(diagnosis: Diagnosis) -> dict:
+    """Return the job result: the DESIGN.md object plus curves and the improved model."""
+    out = diagnosis.to_dict()
+    out["curves"] = {
+        q: {
+            "frequency_hz": measured.freq_hz.tolist(),
+            "measured": complex_dict(measured.values, f"measured {q}"),
+            "base": complex_dict(diagnosis.base[q].values, f"base model {q}"),
+            "improved": complex_dict(diagnosis.improved[q].values, f"improved model {q}"),
+        }
+        for q, measured in diagnosis.measured.items()
+    }
+    out["improved_model"] = {
+        "extensions": [diagnosis.top] if diagnosis.left_out else [],
+        "parameters": {k: float(v) for k, v in diagnosis.improved_params.items()},
+    }
+    return out
 
 
 def _job_out(job: JobRecord) -> dict:
@@ -52,22 +57,20 @@ def _job_out(job: JobRecord) -> dict:
     response_model=JobCreated,
     responses={
         404: {"model": ErrorResponse, "description": "No such dataset"},
-        503: {"model": ErrorResponse, "description": "Diagnosis not available"},
     },
 )
 def start_diagnosis(body: DiagnoseRequest, request: Request) -> dict:
     """Start diagnosing the model against the measurements; poll ``GET /api/jobs/{job_id}``."""
-    if diagnose is None:
-        raise HTTPException(503, "diagnosis is not available: app.diagnose is not in this build")
     data = {
         q: load_spectrum(request, dataset_id, f"datasets.{q}", q)
         for q, dataset_id in body.datasets.model_dump(exclude_none=True).items()
     }
-    model = _model_from(body.parameters)
+    paper_model().resolve(body.parameters)  # refuse bad parameters now, with 422
+    params = dict(body.parameters)
 
     def job(progress) -> dict:
-        result = diagnose(data, model=model, progress=progress)
-        return result.to_dict()
+        with np.errstate(all="ignore"):
+            return result_dict(diagnose(data, progress=progress, params=params))
 
     runner = request.app.state.jobs
     record = runner.submit("diagnose", body.model_dump(mode="json"), job)

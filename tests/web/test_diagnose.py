@@ -1,0 +1,80 @@
+"""Diagnosis jobs over HTTP: 202 and a job id, progress, the result and its consistency."""
+
+import time
+
+import numpy as np
+import pytest
+from conftest import model_spectrum, upload_json
+
+
+def poll(client, job_id, timeout_s=300.0):
+    deadline = time.monotonic() + timeout_s
+    seen = []
+    while time.monotonic() < deadline:
+        job = client.get(f"/api/jobs/{job_id}").json()
+        seen.append((job["status"], job["progress"]))
+        if job["status"] in ("done", "failed"):
+            return job, seen
+        time.sleep(0.2)
+    raise AssertionError(f"job {job_id} not finished after {timeout_s} s: {seen[-1]}")
+
+
+def c(d):
+    return np.asarray(d["real"]) + 1j * np.asarray(d["imag"])
+
+
+@pytest.mark.slow
+def test_diagnosis_of_the_demo_data(client):
+    demo = client.post("/api/datasets/demo").json()["datasets"]
+    ids = {q: d["id"] for q, d in demo.items()}
+    r = client.post("/api/diagnose", json={"datasets": ids})
+    assert r.status_code == 202
+    job, seen = poll(client, r.json()["job_id"])
+    assert job["status"] == "done", job["error"]
+    assert job["kind"] == "diagnose" and job["progress"] == 1.0 and job["error"] is None
+    progress = [p for _, p in seen]
+    assert progress == sorted(progress)
+    result = job["result"]
+    assert set(result) >= {"mismatches", "attribution", "left_out", "improvement", "curves",
+                           "improved_model"}  # fmt: skip
+    assert result["left_out"], "the demo data hide an arm and a Zener glove"
+    top = result["left_out"][0]["effect"]
+    assert result["improved_model"]["extensions"] == [top]
+    tr = result["improvement"]["transmissibility"]
+    assert tr["after"] < tr["before"]
+    # the improved curves are the improved model: predict it independently through the API
+    curves = result["curves"]["transmissibility"]
+    body = {
+        "parameters": result["improved_model"]["parameters"],
+        "extensions": [top],
+        "frequency_hz": curves["frequency_hz"],
+    }
+    pred = client.post("/api/predict", json=body)
+    assert pred.status_code == 200, pred.text
+    np.testing.assert_allclose(
+        c(pred.json()["model"]["transmissibility"]), c(curves["improved"]), rtol=1e-9
+    )
+    measured = client.get(f"/api/datasets/{ids['transmissibility']}").json()
+    np.testing.assert_allclose(c(curves["measured"]), c(measured), rtol=1e-12)
+    assert len(curves["base"]["real"]) == len(curves["frequency_hz"])
+
+
+@pytest.mark.parametrize(
+    ("datasets", "parameters", "status", "needle"),
+    [
+        ({"apparent_mass": "AM", "dynamic_stiffness": "no"}, {}, 404, "datasets.dynamic_stiff"),
+        ({"apparent_mass": "K", "dynamic_stiffness": "K"}, {}, 422, "holds dynamic_stiffness"),
+        ({"apparent_mass": "AM", "dynamic_stiffness": "K"}, {"k1": -1}, 422, "k1"),
+        ({"apparent_mass": "AM"}, {}, 422, "dynamic_stiffness"),
+    ],
+)  # fmt: skip
+def test_diagnosis_refusals(client, datasets, parameters, status, needle):
+    f = np.linspace(5, 300, 30)
+    ids = {
+        "AM": upload_json(client, model_spectrum("apparent_mass", f))["id"],
+        "K": upload_json(client, model_spectrum("dynamic_stiffness", f))["id"],
+    }
+    body = {"datasets": {q: ids.get(v, v) for q, v in datasets.items()}, "parameters": parameters}
+    r = client.post("/api/diagnose", json=body)
+    assert r.status_code == status
+    assert needle in str(r.json()["detail"])
