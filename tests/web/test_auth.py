@@ -1,7 +1,7 @@
 """Token enforcement: writes need the bearer token when one is set; reads when protected."""
 
 import pytest
-from conftest import make_settings, open_client
+from webtools import make_settings, open_client
 
 TOKEN = "s3cret-token"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import model_spectrum, upload_json
+from webtools import model_spectrum, upload_json
 
 from app.calibrate.synthetic import synthetic_spectrum
 from app.physics import paper_model

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import make_settings, model_spectrum, open_client, upload_json
+from webtools import make_settings, model_spectrum, open_client, upload_json
 
 CSV = (
     b"frequency_hz,real,imag\n10,0.30,-0.05\n20,0.25,-0.12\n40,0.05,-0.08\n"

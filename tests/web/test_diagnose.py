@@ -4,7 +4,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import model_spectrum, upload_json
+from webtools import model_spectrum, upload_json
 
 
 def poll(client, job_id, timeout_s=300.0):

@@ -4,7 +4,7 @@ import threading
 import time
 
 import pytest
-from conftest import open_client
+from webtools import open_client
 
 from app.store import Store
 from app.web.jobs import JobRunner

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import model_spectrum, upload_json
+from webtools import model_spectrum, upload_json
 
 from app.physics import Spectrum, iso10819_rating, paper_model, transmissibility
 from app.web.convert import complex_dict

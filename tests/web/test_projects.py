@@ -1,7 +1,7 @@
 """Project routes: save, list, load, replace, delete."""
 
 import numpy as np
-from conftest import model_spectrum, upload_json
+from webtools import model_spectrum, upload_json
 
 
 def test_project_round_trip(client):

@@ -2,8 +2,8 @@
 
 import pytest
 import schemathesis
-from conftest import make_settings, open_client
 from hypothesis import HealthCheck, settings
+from webtools import make_settings, open_client
 
 pytestmark = pytest.mark.slow
 TOKEN = "schemathesis-token"

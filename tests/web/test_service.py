@@ -4,7 +4,7 @@ import json
 import logging
 
 import numpy as np
-from conftest import model_spectrum, open_client, upload_json
+from webtools import model_spectrum, open_client, upload_json
 
 from app import __version__
 from app.physics import paper_model
