@@ -22,6 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--concurrency", type=int, default=20, help="requests in flight")
     parser.add_argument("--workers", type=int, default=2, help="server worker processes")
     parser.add_argument("--points", type=int, default=150, help="frequencies per prediction")
+    parser.add_argument("--port", type=int, default=0, help="server port (default: a free one)")
 
 
 def _free_port() -> int:
@@ -96,6 +97,8 @@ def run(args: argparse.Namespace) -> int:
     """Start the server, time a baseline burst and the predict burst, print the figures."""
     from app.physics import paper_model, predict
 
+    if not 0 <= args.port < 65536:
+        raise ValueError(f"--port {args.port} is not a TCP port")
     for name in ("requests", "concurrency", "workers", "points"):
         if getattr(args, name) < 1:
             raise ValueError(f"--{name} must be at least 1")
@@ -106,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
         t = time.perf_counter()
         predict(model, f)
         core.append(time.perf_counter() - t)
-    port = _free_port()
+    port = args.port or _free_port()
     base = f"http://127.0.0.1:{port}"
     with tempfile.TemporaryDirectory(prefix="glovelab-bench-") as data_dir:
         env = {**os.environ, "GLOVELAB_DATA_DIR": data_dir, "GLOVELAB_LOAD_DEMO": "false",

@@ -7,10 +7,27 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
+import orjson
+from fastapi.responses import JSONResponse
 
 from app.physics import IsoRating, Spectrum
 
-__all__ = ["complex_dict", "iso_dict", "jsonable", "require_finite", "spectrum_dict"]
+__all__ = [
+    "FastJSONResponse",
+    "complex_dict",
+    "iso_dict",
+    "jsonable",
+    "require_finite",
+    "spectrum_dict",
+]
+
+
+class FastJSONResponse(JSONResponse):
+    """A JSON response rendered by orjson (about ten times faster on long float lists)."""
+
+    def render(self, content) -> bytes:
+        """Return the UTF-8 JSON of `content` (finite floats only: check with require_finite)."""
+        return orjson.dumps(content)
 
 
 def require_finite(values: np.ndarray, what: str) -> np.ndarray:

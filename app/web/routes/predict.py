@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from fastapi import APIRouter, Request
-from fastapi.responses import JSONResponse
 
 from app.physics import (
     Spectrum,
@@ -16,7 +15,7 @@ from app.physics import (
 )
 from app.physics.iso import band_edges_hz, third_octave_centres_hz
 
-from ..convert import complex_dict, iso_dict, require_finite, spectrum_dict
+from ..convert import FastJSONResponse, complex_dict, iso_dict, require_finite, spectrum_dict
 from ..datasets import check_points
 from ..deps import SettingsDep, load_spectrum
 from ..models import model_with
@@ -72,7 +71,9 @@ def _covers_iso(spectrum: Spectrum) -> bool:
         422: {"model": ErrorResponse, "description": "Bad parameter, grid or dataset"},
     },
 )
-def predict_route(body: PredictRequest, request: Request, settings: SettingsDep) -> JSONResponse:
+def predict_route(
+    body: PredictRequest, request: Request, settings: SettingsDep
+) -> FastJSONResponse:
     """Predict apparent mass, glove dynamic stiffness and transmissibility; compare and rate.
 
     With measured apparent mass and dynamic stiffness, also the mechanical-impedance TR; with a
@@ -80,7 +81,7 @@ def predict_route(body: PredictRequest, request: Request, settings: SettingsDep)
     rating of the model is computed on its own grid over the rated bands (22.4-1413 Hz).
     """
     with np.errstate(all="ignore"):  # overflow shows as non-finite values, refused with 422
-        return JSONResponse(_predict(body, request, settings.max_points))
+        return FastJSONResponse(_predict(body, request, settings.max_points))
 
 
 def _predict(body: PredictRequest, request: Request, max_points: int) -> dict:

@@ -1,0 +1,96 @@
+"""``glovelab serve`` as a real process: JSON request logs, graceful shutdown, restart."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from app.store import Store
+
+pytestmark = pytest.mark.slow
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start(tmp_path, **env):
+    port = free_port()
+    environ = {k: v for k, v in os.environ.items() if not k.startswith("GLOVELAB_")}
+    environ.update(GLOVELAB_DATA_DIR=str(tmp_path), PYTHONPATH=str(ROOT), **env)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--port", str(port)],
+        cwd=tmp_path,
+        env=environ,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    base = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, proc.stderr.read()
+        try:
+            if httpx.get(f"{base}/api/health", timeout=1).status_code == 200:
+                return proc, base
+        except httpx.HTTPError:
+            time.sleep(0.2)
+    proc.kill()
+    raise AssertionError("server did not start")
+
+
+def stop(proc) -> tuple[str, str]:
+    proc.send_signal(signal.SIGTERM)
+    try:
+        out, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, err = proc.communicate()
+    return out, err
+
+
+def test_logs_shutdown_and_restart(tmp_path):
+    proc, base = start(tmp_path, GLOVELAB_SHUTDOWN_GRACE_S="0")
+    try:
+        demo = httpx.get(f"{base}/api/datasets").json()["datasets"]  # seeded on first start
+        assert sorted(d["quantity"] for d in demo) == [
+            "apparent_mass", "dynamic_stiffness", "transmissibility"]  # fmt: skip
+        ids = {d["quantity"]: d["id"] for d in demo}
+        job_id = httpx.post(f"{base}/api/diagnose", json={"datasets": ids}).json()["job_id"]
+        deadline = time.monotonic() + 60
+        while httpx.get(f"{base}/api/jobs/{job_id}").json()["status"] == "queued":
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+    finally:
+        out, err = stop(proc)
+    assert proc.returncode in (0, -signal.SIGTERM), err  # uvicorn re-raises SIGTERM when done
+    assert "Application shutdown complete" in err
+    lines = [json.loads(x) for x in out.splitlines() if x.startswith("{")]
+    assert {"method": "GET", "path": "/api/datasets", "status": 200} in [
+        {k: x[k] for k in ("method", "path", "status")} for x in lines
+    ]
+    assert all(isinstance(x["duration_ms"], float) for x in lines)
+    store = Store(f"sqlite:///{tmp_path / 'glovelab.db'}")
+    job = store.get_job(job_id)
+    store.close()
+    # shut down while running: it either finished inside the grace period or is marked failed
+    assert job.status in ("done", "failed")
+    if job.status == "failed":
+        assert "shut down" in job.error
+    proc, base = start(tmp_path)
+    try:
+        again = httpx.get(f"{base}/api/datasets").json()["datasets"]
+        assert [d["id"] for d in again] == [d["id"] for d in demo]  # kept, not seeded twice
+        assert httpx.get(f"{base}/api/jobs/{job_id}").json()["status"] in ("done", "failed")
+    finally:
+        stop(proc)
