@@ -19,6 +19,20 @@ def test_health(client):
     }
 
 
+def test_health_reports_an_unreachable_database(client):
+    from app.store import Store
+
+    working = client.app.state.store
+    client.app.state.store = Store("postgresql+psycopg://nobody:x@127.0.0.1:1/none")
+    try:
+        r = client.get("/api/health")
+    finally:
+        client.app.state.store.close()
+        client.app.state.store = working
+    assert r.status_code == 503
+    assert r.json()["status"] == "degraded" and r.json()["database"] == "unavailable"
+
+
 def test_models_lists_every_parameter_with_bounds(client):
     out = client.get("/api/models").json()
     (paper,) = out["models"]

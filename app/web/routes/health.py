@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Response
+from sqlalchemy.exc import SQLAlchemyError
 
 from app import __version__
 
@@ -14,13 +15,23 @@ __all__ = ["router"]
 router = APIRouter(tags=["service"])
 
 
-@router.get("/api/health", response_model=Health)
-def health(store: StoreDep) -> dict:
-    """Return the service status, version and whether the database answers."""
-    ok = store.ping()
+@router.get(
+    "/api/health",
+    response_model=Health,
+    responses={503: {"model": Health, "description": "The database does not answer"}},
+)
+def health(store: StoreDep, response: Response) -> dict:
+    """Return the service status, version and whether the database answers (503 when not)."""
+    try:
+        version = store.version()
+    except SQLAlchemyError:
+        version = None
+    ok = version is not None
+    if not ok:
+        response.status_code = 503
     return {
         "status": "ok" if ok else "degraded",
         "version": __version__,
         "database": "ok" if ok else "unavailable",
-        "schema_version": store.version() if ok else 0,
+        "schema_version": version or 0,
     }
