@@ -4,7 +4,7 @@ import json
 import logging
 
 import numpy as np
-from conftest import model_spectrum, open_client, upload_json
+from webtools import model_spectrum, open_client, upload_json
 
 from app import __version__
 from app.physics import paper_model
@@ -17,6 +17,20 @@ def test_health(client):
         "database": "ok",
         "schema_version": 1,
     }
+
+
+def test_health_reports_an_unreachable_database(client):
+    from app.store import Store
+
+    working = client.app.state.store
+    client.app.state.store = Store("postgresql+psycopg://nobody:x@127.0.0.1:1/none")
+    try:
+        r = client.get("/api/health")
+    finally:
+        client.app.state.store.close()
+        client.app.state.store = working
+    assert r.status_code == 503
+    assert r.json()["status"] == "degraded" and r.json()["database"] == "unavailable"
 
 
 def test_models_lists_every_parameter_with_bounds(client):
