@@ -65,6 +65,18 @@ def shown_number(page, selector: str) -> float:
     return float(match.group())
 
 
+def fit_error(page, element_id: str, below: float | None = None) -> float:
+    """The fit error [1] an element shows, once computed (and, with `below`, once below it)."""
+    page.wait_for_function(
+        """([id, below]) => {
+          const value = document.getElementById(id).dataset.value;
+          return value !== undefined && (below === null || Number(value) < below * (1 - 1e-9));
+        }""",
+        arg=[element_id, below],
+    )
+    return float(page.locator(f"#{element_id}").get_attribute("data-value"))
+
+
 def model_tr(page) -> list[float]:
     return page.evaluate(TRACE_Y, ["plot-transmissibility", "model-mag"])
 
@@ -172,30 +184,24 @@ def test_demo_data_hand_calibration_lowers_the_fit_error(page, server, spectrum_
     require(server, "POST", "/api/calibrate/hand")
     open_app(page, server)
     upload_files(page, spectrum_files)
-    page.wait_for_function("document.getElementById('hand-fit-error').dataset.value")
-    before = shown_number(page, "#hand-fit-error")
+    before = fit_error(page, "hand-fit-error")
+    shown_before = shown_number(page, "#hand-fit-error")
     k1_default = float(page.locator("#value-k1").input_value())
     page.click("#calibrate-hand")
     page.locator("#calibration-hand").wait_for(timeout=120_000)
-    page.wait_for_function(
-        "b => Number(document.getElementById('hand-fit-error').dataset.value) * 100 < b",
-        arg=before,
-    )
-    after = shown_number(page, "#hand-fit-error")
-    assert after < before
+    after = fit_error(page, "hand-fit-error", below=before)
+    assert after < 0.9 * before
+    assert shown_number(page, "#hand-fit-error") < shown_before
     assert float(page.locator("#value-k1").input_value()) != pytest.approx(k1_default)
     assert page.locator("#calibration-hand table.fitted tbody tr").count() >= 1
     k1_fitted = float(page.locator("#value-k1").input_value())
     # the glove too, from the dynamic stiffness
-    page.wait_for_function("document.getElementById('glove-fit-error').dataset.value")
-    glove_before = shown_number(page, "#glove-fit-error")
+    glove_before = fit_error(page, "glove-fit-error")
+    shown_glove_before = shown_number(page, "#glove-fit-error")
     page.click("#calibrate-glove")
     page.locator("#calibration-glove").wait_for(timeout=120_000)
-    page.wait_for_function(
-        "b => Number(document.getElementById('glove-fit-error').dataset.value) * 100 < b",
-        arg=glove_before,
-    )
-    assert shown_number(page, "#glove-fit-error") < glove_before
+    assert fit_error(page, "glove-fit-error", below=glove_before) < 0.9 * glove_before
+    assert shown_number(page, "#glove-fit-error") < shown_glove_before
     screenshot(page, "04-calibrated")
     # reset to defaults, then back to the last calibration
     page.click("#reset-defaults")
