@@ -161,7 +161,7 @@ function wireDataPanel() {
     busy(button, true, "Loading demo…");
     try {
       const { datasets } = await api("POST", "/api/datasets/demo");
-      for (const [q, summary] of Object.entries(datasets)) state.summaries.set(summary.id, summary);
+      for (const summary of Object.values(datasets)) state.summaries.set(summary.id, summary);
       fillDatasetSelects();
       for (const [q, summary] of Object.entries(datasets)) {
         showDataError(q, "");

@@ -8,6 +8,7 @@ import statistics
 from pathlib import Path
 
 import httpx
+import numpy as np
 import pytest
 from e2e_helpers import open_app, require, screenshot
 
@@ -75,6 +76,21 @@ def fit_error(page, element_id: str, below: float | None = None) -> float:
         arg=[element_id, below],
     )
     return float(page.locator(f"#{element_id}").get_attribute("data-value"))
+
+
+def reference_error(page, server: str, dataset_id: str) -> float:
+    """RMS relative complex error of the sliders' model, computed here with numpy."""
+    values = page.evaluate(
+        """() => Object.fromEntries([...document.querySelectorAll("input[type=range]")]
+             .filter((r) => !r.closest("fieldset").hidden)
+             .map((r) => [r.name, Number(document.getElementById(`value-${r.name}`).value)]))"""
+    )
+    data = httpx.get(f"{server}/api/datasets/{dataset_id}").json()
+    body = {"parameters": values, "frequency_hz": data["frequency_hz"]}
+    model = httpx.post(f"{server}/api/predict", json=body).json()["model"][data["quantity"]]
+    measured = np.array(data["real"]) + 1j * np.array(data["imag"])
+    predicted = np.array(model["real"]) + 1j * np.array(model["imag"])
+    return float(np.sqrt(np.mean(np.abs(predicted / measured - 1) ** 2)))
 
 
 def model_tr(page) -> list[float]:
@@ -192,6 +208,9 @@ def test_demo_data_hand_calibration_lowers_the_fit_error(page, server, spectrum_
     after = fit_error(page, "hand-fit-error", below=before)
     assert after < 0.9 * before
     assert shown_number(page, "#hand-fit-error") < shown_before
+    # the shown error is sqrt(mean(|model/measured - 1|^2)) at the measured frequencies
+    am_id = page.locator("#dataset-apparent_mass").input_value()
+    assert after == pytest.approx(reference_error(page, server, am_id), rel=1e-3)
     assert float(page.locator("#value-k1").input_value()) != pytest.approx(k1_default)
     assert page.locator("#calibration-hand table.fitted tbody tr").count() >= 1
     k1_fitted = float(page.locator("#value-k1").input_value())
@@ -352,3 +371,34 @@ def test_layout_fits_laptop_and_tablet(browser, server, spectrum_files, name, wi
         assert not errors
     finally:
         context.close()
+
+
+def test_drag_and_drop_upload_and_extension_sliders(page, server, spectrum_files):
+    open_app(page, server)
+    text = spectrum_files["apparent_mass"].read_text()
+    page.evaluate(
+        """([text, name]) => {
+          const transfer = new DataTransfer();
+          transfer.items.add(new File([text], name, { type: "text/csv" }));
+          const zone = document.getElementById("drop-apparent_mass");
+          zone.dispatchEvent(new DragEvent("dragover", { dataTransfer: transfer, bubbles: true }));
+          zone.dispatchEvent(new DragEvent("drop", { dataTransfer: transfer, bubbles: true }));
+        }""",
+        [text, "dropped_am.csv"],
+    )
+    page.wait_for_function("document.getElementById('dataset-apparent_mass').value !== ''")
+    assert "dropped_am" in page.locator("#dataset-apparent_mass option:checked").inner_text()
+    page.wait_for_function(
+        "(document.getElementById('plot-apparent_mass').data || [])"
+        ".some((t) => t.uid === 'measured-mag')"
+    )
+    # an extension's parameters get sliders (with name = parameter) once it is switched on
+    extensions = httpx.get(f"{server}/api/models").json()["extensions"]
+    assert extensions, "the API lists the physics extensions"
+    ext = extensions[0]
+    group = page.locator(f"#group-{ext['name']}")
+    assert group.is_hidden()
+    page.check(f"#ext-{ext['name']}")
+    assert group.is_visible()
+    for p in ext["parameters"]:
+        assert page.locator(f"#group-{ext['name']} input[type=range][name={p['name']}]").count()
