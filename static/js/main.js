@@ -381,10 +381,26 @@ function renderIsoRow(prefix, rating) {
 }
 
 function renderIso(prediction) {
-  renderIsoRow("iso-model", prediction.iso10819);
-  renderIsoRow("iso-measured", prediction.iso10819_measured);
-  const rule = prediction.iso10819 && prediction.iso10819.rule;
-  $("iso-card").dataset.rule = rule || "";
+  const model = prediction.iso10819;
+  const measured = prediction.iso10819_measured;
+  renderIsoRow("iso-model", model);
+  renderIsoRow("iso-measured", measured);
+  $("iso-card").dataset.rule = (model && model.rule) || "";
+  $("iso-rule").textContent = model && model.rule ? `Averaging rule: ${model.rule}.` : "";
+  const body = $("iso-bands-body");
+  const rows = [];
+  const measuredBands = new Map(((measured && measured.bands) || []).map((b) => [b.label, b]));
+  for (const band of (model && model.bands) || []) {
+    const row = document.createElement("tr");
+    const m = measuredBands.get(band.label);
+    for (const text of [band.label, formatValue(band.tr, 3), m ? formatValue(m.tr, 3) : "–", formatValue(band.wh, 3)]) {
+      const td = document.createElement("td");
+      td.textContent = text;
+      row.append(td);
+    }
+    rows.push(row);
+  }
+  body.replaceChildren(...rows);
 }
 
 // ---------------------------------------------------------------- calibration

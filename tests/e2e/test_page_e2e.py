@@ -307,6 +307,13 @@ def test_iso_card_matches_the_api(page, server, spectrum_files):
     assert verdict.startswith("pass") == reference["anti_vibration"]
     measured = page.locator("#iso-measured-verdict").inner_text()
     assert measured.startswith(("pass", "fail")), measured
+    # the band table: 25 to 1250 Hz, model values as the API gives them
+    page.click("#iso-bands summary")
+    cells = page.locator("#iso-bands-body tr td:first-child").all_inner_texts()
+    assert cells[0] == "25" and cells[-1] == "1250" and len(cells) == len(reference["bands"])
+    first = page.locator("#iso-bands-body tr").first.locator("td").all_inner_texts()
+    assert float(first[1]) == pytest.approx(reference["bands"][0]["tr"], rel=5e-3)
+    screenshot(page, "08-iso-bands")
 
 
 def test_project_saves_and_opens_from_the_url(page, server, spectrum_files):
