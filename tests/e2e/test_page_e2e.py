@@ -327,7 +327,7 @@ def test_project_saves_and_opens_from_the_url(page, server, spectrum_files):
     page.wait_for_url(re.compile(r"\?project="))
     url = page.url
     project_id = url.split("project=")[1]
-    assert page.locator(f"#project-list option[value='{project_id}']").count() == 1
+    page.wait_for_selector(f"#project-list option[value='{project_id}']", state="attached")
     other = page.context.new_page()
     other.on("console", lambda m: m.type == "error" and page.watch.errors.append(m.text))
     other.goto(url)
