@@ -1,0 +1,266 @@
+"""Datasets: upload (file or JSON arrays), list, fetch, delete, and the bundled demo data."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, HTTPException, Query, Request, Response
+from fastapi.concurrency import run_in_threadpool
+from fastapi.exceptions import RequestValidationError
+from pydantic import ValidationError
+from starlette.datastructures import UploadFile
+
+from app.io import read_spectrum, read_time_history
+from app.measure import measure_spectrum
+from app.physics import QUANTITIES
+
+from ..datasets import check_points, seed_demo, spectrum_from_json, summary
+from ..deps import SettingsDep, StoreDep
+from ..schemas import (
+    DatasetDetail,
+    DatasetJSON,
+    DatasetList,
+    DatasetSummary,
+    DemoDatasets,
+    ErrorResponse,
+    Quantity,
+)
+
+__all__ = ["router"]
+
+router = APIRouter(tags=["datasets"])
+
+_FORM_FIELDS = {
+    "file": {"type": "string", "format": "binary", "description": "spectrum or time-history file"},
+    "quantity": {"type": "string", "enum": list(QUANTITIES)},
+    "name": {"type": "string", "maxLength": 300},
+    "subject": {"type": "string", "maxLength": 300},
+    "kind": {"type": "string", "enum": ["spectrum", "time_history"], "default": "spectrum"},
+    "input": {"type": "string", "description": "time history: input channel name"},
+    "output": {"type": "string", "description": "time history: output channel name"},
+    "estimator": {"type": "string", "enum": ["H1", "H2"], "default": "H1"},
+    "resolution_hz": {"type": "number", "exclusiveMinimum": 0},
+    "cancel_mass_kg": {"type": "number", "minimum": 0},
+}
+_UPLOAD_BODY = {
+    "requestBody": {
+        "required": True,
+        "content": {
+            "multipart/form-data": {
+                "schema": {
+                    "type": "object",
+                    "properties": _FORM_FIELDS,
+                    "required": ["file", "quantity"],
+                },
+                "encoding": {"file": {"contentType": "text/csv, application/json, */*"}},
+            },
+            "application/json": {"schema": DatasetJSON.model_json_schema()},
+        },
+    }
+}
+_ERRORS = {
+    401: {"model": ErrorResponse, "description": "API token missing or wrong"},
+    413: {"model": ErrorResponse, "description": "Upload too large"},
+    415: {"model": ErrorResponse, "description": "Neither multipart nor JSON"},
+    422: {"model": ErrorResponse, "description": "Refused file or field (names line, column)"},
+}
+
+
+def _field_error(field: str, message: str, value=None) -> RequestValidationError:
+    return RequestValidationError(
+        [{"type": "value_error", "loc": ("body", field), "msg": message, "input": value}]
+    )
+
+
+def _form_text(form, field: str) -> str | None:
+    value = form.get(field)
+    if isinstance(value, UploadFile):
+        raise _field_error(field, f"{field} must be a text field, not a file")
+    if value is None or value == "":
+        return None
+    if len(value) > 300:
+        raise _field_error(field, f"{field} is longer than 300 characters")
+    return value
+
+
+def _number(fields: dict, name: str, default: float | None) -> float | None:
+    text = fields[name]
+    if text is None:
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise _field_error(name, f"{name} = {text!r} is not a number", text) from None
+
+
+def _measure(content: bytes, filename: str, quantity: str, fields: dict, limit: int):
+    """Return the spectrum measured from a recording, and warnings."""
+    for name in ("input", "output"):
+        if fields[name] is None:
+            raise _field_error(name, f"Field required for kind=time_history: the {name} channel")
+    history = read_time_history(content, name=filename, max_bytes=limit)
+    result = measure_spectrum(
+        history,
+        quantity,
+        fields["input"],
+        fields["output"],
+        resolution_hz=_number(fields, "resolution_hz", 2.0),
+        estimator=fields["estimator"] or "H1",
+        cancel_mass_kg=_number(fields, "cancel_mass_kg", 0.0),
+    )
+    warnings = list(result.spectrum.meta.get("warnings", []))
+    warnings += [
+        f"coherence below {result.coherence_threshold:g} over {lo:g}-{hi:g} Hz"
+        for lo, hi in result.low_coherence_bands
+    ]
+    return result.spectrum, warnings
+
+
+async def _read_form(request: Request, settings) -> tuple[dict, bytes, str]:
+    limits = {"max_files": 1, "max_fields": 20, "max_part_size": settings.max_upload_bytes}
+    async with request.form(**limits) as form:
+        upload = form.get("file")
+        if not isinstance(upload, UploadFile):
+            raise _field_error("file", "Field required: send the file as multipart field 'file'")
+        fields = {name: _form_text(form, name) for name in _FORM_FIELDS if name != "file"}
+        content = await upload.read(settings.max_upload_bytes + 1)
+        filename = upload.filename or "upload"
+    if len(content) > settings.max_upload_bytes:
+        raise HTTPException(
+            413,
+            f"file {filename!r} exceeds the upload limit of {settings.max_upload_bytes} "
+            "bytes (GLOVELAB_MAX_UPLOAD_BYTES)",
+        )
+    return fields, content, filename
+
+
+async def _from_form(request: Request, settings, store) -> dict:
+    fields, content, filename = await _read_form(request, settings)
+    quantity = fields["quantity"]
+    if quantity is None:
+        raise _field_error("quantity", "Field required")
+    if quantity not in QUANTITIES:
+        raise _field_error("quantity", f"quantity must be one of {', '.join(QUANTITIES)}", quantity)
+    kind = fields["kind"] or "spectrum"
+    if kind not in ("spectrum", "time_history"):
+        raise _field_error("kind", "kind must be spectrum or time_history", kind)
+    name = fields["name"] or filename
+    subject = fields["subject"]
+    limit = settings.max_upload_bytes
+
+    def parse_and_store():
+        if kind == "time_history":
+            spectrum, warnings = _measure(content, filename, quantity, fields, limit)
+        else:
+            spectrum = read_spectrum(content, quantity, name=filename, max_bytes=limit)
+            warnings = list(spectrum.meta.get("warnings", []))
+        check_points(spectrum.freq_hz.size, f"{filename}: frequencies", settings.max_points)
+        return store.add_dataset(
+            spectrum,
+            original=content,
+            name=name,
+            subject=subject,
+            kind=kind,
+            filename=filename,
+            warnings=warnings,
+        )
+
+    return summary(await run_in_threadpool(parse_and_store))
+
+
+async def _from_json(request: Request, settings, store) -> dict:
+    raw = await request.body()
+    try:
+        body = DatasetJSON.model_validate_json(raw)
+    except ValidationError as exc:
+        raise RequestValidationError(
+            [{**e, "loc": ("body", *e["loc"])} for e in exc.errors(include_url=False)]
+        ) from None
+
+    def parse_and_store():
+        spectrum, warnings = spectrum_from_json(body, settings.max_points)
+        return store.add_dataset(
+            spectrum,
+            original=raw,
+            name=spectrum.name,
+            subject=body.subject,
+            filename=None,
+            warnings=warnings,
+        )
+
+    return summary(await run_in_threadpool(parse_and_store))
+
+
+@router.post(
+    "/api/datasets",
+    status_code=201,
+    response_model=DatasetSummary,
+    responses=_ERRORS,
+    openapi_extra=_UPLOAD_BODY,
+    summary="Upload a dataset (multipart file or JSON arrays)",
+)
+async def upload_dataset(request: Request, settings: SettingsDep, store: StoreDep) -> dict:
+    """Store a spectrum from a file (multipart ``file`` + ``quantity``) or from JSON arrays.
+
+    The original bytes are kept with the parsed arrays. A refused file answers 422 naming the
+    file, line and column.
+    """
+    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if ctype in ("multipart/form-data", "application/x-www-form-urlencoded"):
+        return await _from_form(request, settings, store)
+    if ctype == "application/json":
+        return await _from_json(request, settings, store)
+    raise HTTPException(
+        415, f"content type {ctype or 'none'!r}: send multipart/form-data or application/json"
+    )
+
+
+@router.post(
+    "/api/datasets/demo",
+    status_code=201,
+    response_model=DemoDatasets,
+    responses={401: _ERRORS[401]},
+)
+def load_demo(store: StoreDep) -> dict:
+    """Store the bundled demo datasets (idempotent: returns them when already stored)."""
+    return {"datasets": {q: summary(r) for q, r in seed_demo(store).items()}}
+
+
+@router.get("/api/datasets", response_model=DatasetList)
+def list_datasets(store: StoreDep, quantity: Annotated[Quantity | None, Query()] = None) -> dict:
+    """Return every stored dataset's summary, oldest first (optionally one quantity)."""
+    return {"datasets": [summary(r) for r in store.list_datasets(quantity)]}
+
+
+@router.get(
+    "/api/datasets/{dataset_id}",
+    response_model=DatasetDetail,
+    responses={404: {"model": ErrorResponse, "description": "No such dataset"}},
+)
+def get_dataset(dataset_id: str, store: StoreDep) -> dict:
+    """Return one dataset with its arrays."""
+    record = store.get_dataset(dataset_id)
+    if record is None:
+        raise HTTPException(404, f"no dataset with id {dataset_id!r}")
+    s = record.spectrum
+    return {
+        **summary(record),
+        "frequency_hz": s.freq_hz.tolist(),
+        "real": s.values.real.tolist(),
+        "imag": s.values.imag.tolist(),
+        "std": None if s.std is None else s.std.tolist(),
+        "coherence": None if s.coherence is None else s.coherence.tolist(),
+    }
+
+
+@router.delete(
+    "/api/datasets/{dataset_id}",
+    status_code=204,
+    responses={404: {"model": ErrorResponse, "description": "No such dataset"}, 401: _ERRORS[401]},
+)
+def delete_dataset(dataset_id: str, request: Request, store: StoreDep) -> Response:
+    """Delete a dataset."""
+    if not store.delete_dataset(dataset_id):
+        raise HTTPException(404, f"no dataset with id {dataset_id!r}")
+    request.app.state.spectra.discard(dataset_id)
+    return Response(status_code=204)
