@@ -1,0 +1,171 @@
+"""Packaging proof: the wheel, installed in a fresh venv, serves the page, demo data and API.
+
+This is what the Docker image runs, checked without a Docker engine: build the wheel, install it
+(not editable, ``--no-deps``; the venv sees the system site-packages for the dependencies), start
+``<venv>/bin/glovelab serve`` from a folder outside the repository and talk to it over loopback.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pytest
+
+from app import __version__
+from app.physics import paper_model, transmissibility
+from tests.deploy.dockerfile import exec_form, final_stage, read_dockerfile
+from tests.deploy.live_server import REPO, LiveServer, server_env
+
+pytestmark = pytest.mark.slow
+
+BUNDLED = ("static", "templates", "data")
+QUANTITIES = ("apparent_mass", "dynamic_stiffness", "transmissibility")
+_NOT_SOURCE = shutil.ignore_patterns(
+    ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", "*.py[co]", "var", "artifacts",
+    ".pytest_cache", ".ruff_cache", ".hypothesis", "tests",
+)  # fmt: skip
+
+
+def _run(argv, **kwargs) -> subprocess.CompletedProcess:
+    result = subprocess.run(argv, capture_output=True, text=True, timeout=300, **kwargs)
+    assert result.returncode == 0, f"{argv} failed:\n{result.stdout}\n{result.stderr}"
+    return result
+
+
+def _resource_files() -> dict[str, Path]:
+    """Map ``app/_bundled/<folder>/<rel>`` to every file of the checkout's resource folders."""
+    return {
+        f"app/_bundled/{path.relative_to(REPO).as_posix()}": path
+        for folder in BUNDLED
+        for path in sorted((REPO / folder).rglob("*"))
+        if path.is_file() and "__pycache__" not in path.parts
+    }
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    """Build the wheel from a clean copy of the source tree."""
+    root = tmp_path_factory.mktemp("wheel")
+    shutil.copytree(REPO, root / "src", ignore=_NOT_SOURCE)
+    _run(
+        [sys.executable, "-m", "pip", "wheel", str(root / "src"), "--no-deps",
+         "--no-build-isolation", "--wheel-dir", str(root / "dist")]
+    )  # fmt: skip
+    (built,) = (root / "dist").glob("glovelab-*.whl")
+    return built
+
+
+@pytest.fixture(scope="module")
+def venv(wheel, tmp_path_factory) -> Path:
+    """A fresh venv (system site-packages visible) with the wheel installed, not editable."""
+    path = tmp_path_factory.mktemp("venv") / "venv"
+    _run([sys.executable, "-m", "venv", "--system-site-packages", str(path)])
+    _run([str(path / "bin" / "python"), "-m", "pip", "install", "-q", "--no-deps", "--no-index",
+          "--disable-pip-version-check", str(wheel)])  # fmt: skip
+    return path
+
+
+def test_wheel_carries_static_templates_and_data(wheel):
+    with zipfile.ZipFile(wheel) as zf:
+        names = set(zf.namelist())
+        expected = _resource_files()
+        demo = [n for n in expected if n.startswith("app/_bundled/data/") and ".gitkeep" not in n]
+        assert demo, "data/ holds no demo files"
+        missing = sorted(set(expected) - names)
+        assert not missing, f"wheel lacks {missing}"
+        for name, path in expected.items():
+            assert zf.read(name) == path.read_bytes(), f"{name} differs from {path}"
+        assert "app/cli.py" in names and "app/resources.py" in names
+        assert not any(n.startswith(("tests/", "static/", "templates/", "data/")) for n in names)
+        (entry_points,) = [n for n in names if n.endswith(".dist-info/entry_points.txt")]
+        assert "glovelab = app.cli:main" in zf.read(entry_points).decode()
+
+
+def test_installed_package_is_the_wheel_not_the_checkout(venv, tmp_path):
+    probe = (
+        "import app, app.resources as r; "
+        "print(app.__file__); print(r.static_dir()); print(r.templates_dir()); print(r.data_dir())"
+    )
+    out = _run([str(venv / "bin" / "python"), "-c", probe], cwd=tmp_path, env=server_env(tmp_path))
+    module, *folders = out.stdout.split()
+    assert Path(module).is_relative_to(venv), f"app imported from {module}, not the venv"
+    for folder, name in zip(folders, BUNDLED, strict=True):
+        assert Path(folder) == Path(module).parent / "_bundled" / name
+    version = _run([str(venv / "bin" / "glovelab"), "--version"], cwd=tmp_path)
+    assert version.stdout.strip() == f"glovelab {__version__}"
+
+
+def _docker_command(keyword: str) -> list[str]:
+    """Return the Dockerfile's CMD or HEALTHCHECK argv on 127.0.0.1 and port ``{port}``."""
+    (ins,) = [i for i in final_stage(read_dockerfile(REPO / "Dockerfile")) if i.keyword == keyword]
+    argv = exec_form(ins.args.split(" CMD ", 1)[-1])
+    return [a.replace("0.0.0.0", "127.0.0.1").replace("8000", "{port}") for a in argv]
+
+
+def test_installed_server_serves_page_static_demo_data_and_predictions(venv, tmp_path):
+    """Run the image's CMD (on loopback) and HEALTHCHECK against the installed wheel."""
+    run_dir, data_dir = tmp_path / "run", tmp_path / "data"
+    run_dir.mkdir()
+    env = server_env(data_dir, workers=2)
+    env["PATH"] = f"{venv / 'bin'}:{env['PATH']}"
+    server = LiveServer(_docker_command("CMD"), env, run_dir, bind=False)
+    healthcheck = [a.replace("{port}", str(server.port)) for a in _docker_command("HEALTHCHECK")]
+    with server, httpx.Client(base_url=server.url, timeout=30) as client:
+        health = client.get("/api/health")
+        assert health.status_code == 200
+        assert health.json() == {"status": "ok", "version": __version__, "database": "ok"}
+        assert subprocess.run(healthcheck, env=env, timeout=30).returncode == 0
+
+        page = client.get("/")
+        assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
+        for ref in re.findall(r'(?:src|href)="(/(?:static|vendor)/[^"?#]+)', page.text):
+            asset = client.get(ref)
+            assert asset.status_code == 200 and asset.content, f"page asset {ref}"
+        static = {name: path for name, path in _resource_files().items() if "/static/" in name}
+        if not any(path.name != ".gitkeep" for path in static.values()):
+            pytest.fail("static/ holds no files: the page's assets are missing")
+        for name, path in static.items():
+            url = "/static/" + name.split("/static/", 1)[1]
+            assert client.get(url).content == path.read_bytes(), f"{url} differs from {path}"
+
+        # Both workers seed the demo datasets on start: exactly one of each must exist.
+        listed = client.get("/api/datasets").json()["datasets"]
+        demo = client.post("/api/datasets/demo")
+        assert demo.status_code == 201
+        demo_sets = demo.json()["datasets"]
+        assert sorted(demo_sets) == sorted(QUANTITIES)
+        listed_ids = {d["id"] for d in listed}
+        assert {d["id"] for d in demo_sets.values()} <= listed_ids, "demo not seeded on start"
+        assert len(listed) == len(listed_ids) == 3, f"demo seeded more than once: {listed}"
+        for quantity, summary in demo_sets.items():
+            full = client.get(f"/api/datasets/{summary['id']}").json()
+            freq = np.asarray(full["frequency_hz"])
+            assert full["quantity"] == quantity and len(freq) == summary["n_points"] > 10
+            assert (freq[0], freq[-1]) == (summary["f_min_hz"], summary["f_max_hz"])
+            assert len(full["real"]) == len(full["imag"]) == len(freq)
+            assert np.all(np.isfinite(full["real"])) and np.all(np.isfinite(full["imag"]))
+
+        prediction = client.post("/api/predict", json={})
+        assert prediction.status_code == 200
+        body = prediction.json()
+        freq_hz = np.asarray(body["frequency_hz"])
+        assert len(freq_hz) == 150 and freq_hz[0] == 2.0 and freq_hz[-1] == 300.0
+        expected = transmissibility(paper_model(), freq_hz)  # Table 2 defaults
+        got = body["model"]["transmissibility"]
+        np.testing.assert_allclose(
+            np.asarray(got["real"]) + 1j * np.asarray(got["imag"]), expected, rtol=1e-9
+        )
+        assert 0 < body["iso10819"]["tr_m"] < 2 and 0 < body["iso10819"]["tr_h"] < 2
+
+    assert server.proc.returncode == 0, f"unclean shutdown:\n{server.log_tail()}"
+    down = subprocess.run(healthcheck, env=env, capture_output=True, timeout=30)
+    assert down.returncode != 0, "HEALTHCHECK passes with the server down"
+    assert list(data_dir.glob("*.db")), "no database file in GLOVELAB_DATA_DIR"
+    assert not (run_dir / "var").exists(), "server ignored GLOVELAB_DATA_DIR"
