@@ -67,7 +67,7 @@ def _describe(conn: sqlite3.Connection, label: str) -> dict[str, int]:
         tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
         check = conn.execute("PRAGMA quick_check").fetchall()
     except sqlite3.DatabaseError as exc:
-        raise ValueError(f"{label} is not a readable SQLite database: {exc}") from None
+        raise ValueError(f"{label} is damaged or not a GloveLab database ({exc})") from None
     if check != [("ok",)]:
         problems = "; ".join(str(r[0]) for r in check[:3])
         raise ValueError(f"{label} is damaged (SQLite quick_check: {problems})")

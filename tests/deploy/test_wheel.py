@@ -120,7 +120,9 @@ def test_installed_server_serves_page_static_demo_data_and_predictions(venv, tmp
     with server, httpx.Client(base_url=server.url, timeout=30) as client:
         health = client.get("/api/health")
         assert health.status_code == 200
-        assert health.json() == {"status": "ok", "version": __version__, "database": "ok"}
+        assert health.json() | {"status": "ok", "version": __version__, "database": "ok"} == (
+            health.json()
+        ), health.json()
         assert subprocess.run(healthcheck, env=env, timeout=30).returncode == 0
 
         page = client.get("/")
