@@ -27,6 +27,7 @@ pytestmark = pytest.mark.slow
 
 BUNDLED = ("static", "templates", "data")
 QUANTITIES = ("apparent_mass", "dynamic_stiffness", "transmissibility")
+TOKEN = "lab-server-token"
 _NOT_SOURCE = shutil.ignore_patterns(
     ".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", "*.py[co]", "var", "artifacts",
     ".pytest_cache", ".ruff_cache", ".hypothesis", "tests",
@@ -110,14 +111,20 @@ def _docker_command(keyword: str) -> list[str]:
 
 
 def test_installed_server_serves_page_static_demo_data_and_predictions(venv, tmp_path):
-    """Run the image's CMD (on loopback) and HEALTHCHECK against the installed wheel."""
+    """Run the image's CMD (on loopback) and HEALTHCHECK against the installed wheel.
+
+    Configured as the README's ``docker run``: a token protecting writes and reads, 2 workers.
+    """
     run_dir, data_dir = tmp_path / "run", tmp_path / "data"
     run_dir.mkdir()
-    env = server_env(data_dir, workers=2)
+    env = server_env(data_dir, workers=2, api_token=TOKEN, protect_reads="1")
     env["PATH"] = f"{venv / 'bin'}:{env['PATH']}"
     server = LiveServer(_docker_command("CMD"), env, run_dir, bind=False)
     healthcheck = [a.replace("{port}", str(server.port)) for a in _docker_command("HEALTHCHECK")]
-    with server, httpx.Client(base_url=server.url, timeout=30) as client:
+    auth = {"Authorization": f"Bearer {TOKEN}"}
+    with server, httpx.Client(base_url=server.url, timeout=30, headers=auth) as client:
+        for method, path in (("POST", "/api/predict"), ("GET", "/api/datasets")):
+            assert httpx.request(method, server.url + path, json={}).status_code == 401
         health = client.get("/api/health")
         assert health.status_code == 200
         assert health.json() | {"status": "ok", "version": __version__, "database": "ok"} == (
