@@ -11,6 +11,8 @@ import time
 from contextlib import asynccontextmanager
 
 from fastapi import Depends, FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
@@ -30,6 +32,8 @@ __all__ = ["PREPARED_ENV", "create_app", "prepare"]
 PREPARED_ENV = "GLOVELAB_PREPARED"
 _ACCESS = logging.getLogger("glovelab.access")
 _LOG = logging.getLogger("glovelab")
+#: Allowance for multipart framing and form fields around an uploaded file [B].
+_MULTIPART_SLACK = 64 * 1024
 
 
 def prepare(store: Store, settings: Settings, recover: bool = True) -> None:
@@ -81,20 +85,21 @@ class _RequestLog:
             if message["type"] == "http.response.start":
                 status["code"] = message["status"]
                 ms = (time.perf_counter() - start) * 1e3
-                headers = [*message.get("headers", []), (b"server-timing", f"app;dur={ms:.3f}".encode())]
+                headers = [
+                    *message.get("headers", []),
+                    (b"server-timing", f"app;dur={ms:.3f}".encode()),
+                ]
                 message = {**message, "headers": headers}
             await send(message)
 
         try:
             length = dict(scope["headers"]).get(b"content-length", b"0")
-            if length.isdigit() and int(length) > self.max_bytes:
-                limit_mb = self.max_bytes / 2**20
-                response = JSONResponse(
-                    {"detail": f"request body of {int(length)} bytes exceeds the upload limit of "
-                     f"{self.max_bytes} bytes ({limit_mb:.3g} MB, GLOVELAB_MAX_UPLOAD_BYTES)"},
-                    status_code=413,
+            if length.isdigit() and int(length) > self.max_bytes + _MULTIPART_SLACK:
+                detail = (
+                    f"request body of {int(length)} bytes exceeds the upload limit of "
+                    f"{self.max_bytes} bytes (GLOVELAB_MAX_UPLOAD_BYTES)"
                 )
-                await response(scope, receive, send_timed)
+                await JSONResponse({"detail": detail}, status_code=413)(scope, receive, send_timed)
             else:
                 await self.app(scope, receive, send_timed)
         finally:
@@ -110,6 +115,12 @@ class _RequestLog:
 def _format_error(request: Request, exc: SpectrumFormatError) -> JSONResponse:
     body = {"detail": str(exc), "file": exc.file or None, "line": exc.line, "column": exc.column}
     return JSONResponse(body, status_code=422)
+
+
+def _validation_error(request: Request, exc: RequestValidationError) -> JSONResponse:
+    # The offending input is not echoed: it may be uploaded content, or NaN (not JSON).
+    errors = [{k: v for k, v in e.items() if k != "input"} for e in exc.errors()]
+    return JSONResponse({"detail": jsonable_encoder(errors)}, status_code=422)
 
 
 def _value_error(request: Request, exc: ValueError) -> JSONResponse:
@@ -144,16 +155,16 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         "anti-vibration glove materials (REST API for lab scripts).",
         lifespan=_lifespan,
         dependencies=[Depends(authorize)],
-        max_body_size=config.max_upload_bytes + 64 * 1024,
+        max_body_size=config.max_upload_bytes + _MULTIPART_SLACK,
         responses={422: {"description": "Invalid input (names the field, file, line, column)"}},
     )
     if settings is not None:
         app.dependency_overrides[get_settings] = lambda: settings
     app.add_exception_handler(SpectrumFormatError, _format_error)
+    app.add_exception_handler(RequestValidationError, _validation_error)
     app.add_exception_handler(ValueError, _value_error)
     app.add_exception_handler(Exception, _unexpected)
     _include_routers(app)
     app.mount("/static", StaticFiles(directory=resources.static_dir()), name="static")
-    app.add_middleware(_RequestLog, max_bytes=config.max_upload_bytes + 64 * 1024)
+    app.add_middleware(_RequestLog, max_bytes=config.max_upload_bytes)
     return app
-

@@ -10,7 +10,8 @@ from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
 from starlette.datastructures import UploadFile
 
-from app.io import read_spectrum
+from app.io import read_spectrum, read_time_history
+from app.measure import measure_spectrum
 from app.physics import QUANTITIES
 
 from ..datasets import check_points, seed_demo, spectrum_from_json, summary
@@ -53,7 +54,7 @@ _UPLOAD_BODY = {
                 },
                 "encoding": {"file": {"contentType": "text/csv, application/json, */*"}},
             },
-            "application/json": {"schema": {"$ref": "#/components/schemas/DatasetJSON"}},
+            "application/json": {"schema": DatasetJSON.model_json_schema()},
         },
     }
 }
@@ -71,50 +72,97 @@ def _field_error(field: str, message: str, value=None) -> RequestValidationError
     )
 
 
-def _form_text(form, field: str, required: bool = False) -> str | None:
+def _form_text(form, field: str) -> str | None:
     value = form.get(field)
     if isinstance(value, UploadFile):
         raise _field_error(field, f"{field} must be a text field, not a file")
     if value is None or value == "":
-        if required:
-            raise _field_error(field, "Field required")
         return None
     if len(value) > 300:
         raise _field_error(field, f"{field} is longer than 300 characters")
     return value
 
 
-async def _from_form(request: Request, settings, store) -> dict:
-    form = await request.form(max_files=1, max_fields=20, max_part_size=settings.max_upload_bytes)
-    upload = form.get("file")
-    if not isinstance(upload, UploadFile):
-        raise _field_error("file", "Field required: send the file as multipart field 'file'")
-    quantity = _form_text(form, "quantity", required=True)
-    if quantity not in QUANTITIES:
-        raise _field_error("quantity", f"quantity must be one of {', '.join(QUANTITIES)}", quantity)
-    kind = _form_text(form, "kind") or "spectrum"
-    if kind not in ("spectrum", "time_history"):
-        raise _field_error("kind", "kind must be spectrum or time_history", kind)
-    content = await upload.read(settings.max_upload_bytes + 1)
+def _number(fields: dict, name: str, default: float | None) -> float | None:
+    text = fields[name]
+    if text is None:
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise _field_error(name, f"{name} = {text!r} is not a number", text) from None
+
+
+def _measure(content: bytes, filename: str, quantity: str, fields: dict, limit: int):
+    """Return the spectrum measured from a recording, and warnings."""
+    for name in ("input", "output"):
+        if fields[name] is None:
+            raise _field_error(name, f"Field required for kind=time_history: the {name} channel")
+    history = read_time_history(content, name=filename, max_bytes=limit)
+    result = measure_spectrum(
+        history,
+        quantity,
+        fields["input"],
+        fields["output"],
+        resolution_hz=_number(fields, "resolution_hz", 2.0),
+        estimator=fields["estimator"] or "H1",
+        cancel_mass_kg=_number(fields, "cancel_mass_kg", 0.0),
+    )
+    warnings = list(result.spectrum.meta.get("warnings", []))
+    warnings += [
+        f"coherence below {result.coherence_threshold:g} over {lo:g}-{hi:g} Hz"
+        for lo, hi in result.low_coherence_bands
+    ]
+    return result.spectrum, warnings
+
+
+async def _read_form(request: Request, settings) -> tuple[dict, bytes, str]:
+    limits = {"max_files": 1, "max_fields": 20, "max_part_size": settings.max_upload_bytes}
+    async with request.form(**limits) as form:
+        upload = form.get("file")
+        if not isinstance(upload, UploadFile):
+            raise _field_error("file", "Field required: send the file as multipart field 'file'")
+        fields = {name: _form_text(form, name) for name in _FORM_FIELDS if name != "file"}
+        content = await upload.read(settings.max_upload_bytes + 1)
+        filename = upload.filename or "upload"
     if len(content) > settings.max_upload_bytes:
         raise HTTPException(
             413,
-            f"file {upload.filename!r} exceeds the upload limit of {settings.max_upload_bytes} "
+            f"file {filename!r} exceeds the upload limit of {settings.max_upload_bytes} "
             "bytes (GLOVELAB_MAX_UPLOAD_BYTES)",
         )
-    filename = upload.filename or "upload"
-    name = _form_text(form, "name") or filename
-    subject = _form_text(form, "subject")
-    if kind == "time_history":
-        raise HTTPException(
-            501, "time-history uploads need app.measure, which this build does not include yet"
-        )
+    return fields, content, filename
+
+
+async def _from_form(request: Request, settings, store) -> dict:
+    fields, content, filename = await _read_form(request, settings)
+    quantity = fields["quantity"]
+    if quantity is None:
+        raise _field_error("quantity", "Field required")
+    if quantity not in QUANTITIES:
+        raise _field_error("quantity", f"quantity must be one of {', '.join(QUANTITIES)}", quantity)
+    kind = fields["kind"] or "spectrum"
+    if kind not in ("spectrum", "time_history"):
+        raise _field_error("kind", "kind must be spectrum or time_history", kind)
+    name = fields["name"] or filename
+    subject = fields["subject"]
+    limit = settings.max_upload_bytes
 
     def parse_and_store():
-        spectrum = read_spectrum(content, quantity, name=filename)
-        check_points(spectrum.freq_hz.size, f"{filename}: frequency rows", settings.max_points)
+        if kind == "time_history":
+            spectrum, warnings = _measure(content, filename, quantity, fields, limit)
+        else:
+            spectrum = read_spectrum(content, quantity, name=filename, max_bytes=limit)
+            warnings = list(spectrum.meta.get("warnings", []))
+        check_points(spectrum.freq_hz.size, f"{filename}: frequencies", settings.max_points)
         return store.add_dataset(
-            spectrum, original=content, name=name, subject=subject, kind=kind, filename=filename
+            spectrum,
+            original=content,
+            name=name,
+            subject=subject,
+            kind=kind,
+            filename=filename,
+            warnings=warnings,
         )
 
     return summary(await run_in_threadpool(parse_and_store))
@@ -158,7 +206,7 @@ async def upload_dataset(request: Request, settings: SettingsDep, store: StoreDe
     file, line and column.
     """
     ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
-    if ctype == "multipart/form-data":
+    if ctype in ("multipart/form-data", "application/x-www-form-urlencoded"):
         return await _from_form(request, settings, store)
     if ctype == "application/json":
         return await _from_json(request, settings, store)
@@ -179,9 +227,7 @@ def load_demo(store: StoreDep) -> dict:
 
 
 @router.get("/api/datasets", response_model=DatasetList)
-def list_datasets(
-    store: StoreDep, quantity: Annotated[Quantity | None, Query()] = None
-) -> dict:
+def list_datasets(store: StoreDep, quantity: Annotated[Quantity | None, Query()] = None) -> dict:
     """Return every stored dataset's summary, oldest first (optionally one quantity)."""
     return {"datasets": [summary(r) for r in store.list_datasets(quantity)]}
 
