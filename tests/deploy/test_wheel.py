@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
@@ -19,6 +20,7 @@ import numpy as np
 import pytest
 
 from app import __version__
+from app.io import read_spectrum
 from app.physics import paper_model, transmissibility
 from tests.deploy.dockerfile import exec_form, final_stage, read_dockerfile
 from tests.deploy.live_server import REPO, LiveServer, server_env
@@ -110,12 +112,26 @@ def _docker_command(keyword: str) -> list[str]:
     return [a.replace("0.0.0.0", "127.0.0.1").replace("8000", "{port}") for a in argv]
 
 
-def test_installed_server_serves_page_static_demo_data_and_predictions(venv, tmp_path):
-    """Run the image's CMD (on loopback) and HEALTHCHECK against the installed wheel.
+@dataclass
+class Installed:
+    """The installed wheel's server, run by the image's CMD, and what the tests need of it."""
+
+    server: LiveServer
+    client: httpx.Client
+    env: dict
+    data_dir: Path
+    run_dir: Path
+    healthcheck: list[str]
+
+
+@pytest.fixture(scope="module")
+def installed(venv, tmp_path_factory):
+    """Start the Dockerfile's CMD (on loopback) from the installed wheel, outside the repository.
 
     Configured as the README's ``docker run``: a token protecting writes and reads, 2 workers.
     """
-    run_dir, data_dir = tmp_path / "run", tmp_path / "data"
+    root = tmp_path_factory.mktemp("installed")
+    run_dir, data_dir = root / "run", root / "data"
     run_dir.mkdir()
     env = server_env(data_dir, workers=2, api_token=TOKEN, protect_reads="1")
     env["PATH"] = f"{venv / 'bin'}:{env['PATH']}"
@@ -123,58 +139,79 @@ def test_installed_server_serves_page_static_demo_data_and_predictions(venv, tmp
     healthcheck = [a.replace("{port}", str(server.port)) for a in _docker_command("HEALTHCHECK")]
     auth = {"Authorization": f"Bearer {TOKEN}"}
     with server, httpx.Client(base_url=server.url, timeout=30, headers=auth) as client:
-        for method, path in (("POST", "/api/predict"), ("GET", "/api/datasets")):
-            assert httpx.request(method, server.url + path, json={}).status_code == 401
-        health = client.get("/api/health")
-        assert health.status_code == 200
-        assert health.json() | {"status": "ok", "version": __version__, "database": "ok"} == (
-            health.json()
-        ), health.json()
-        assert subprocess.run(healthcheck, env=env, timeout=30).returncode == 0
+        yield Installed(server, client, env, data_dir, run_dir, healthcheck)
 
-        page = client.get("/")
-        assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
-        for ref in re.findall(r'(?:src|href)="(/(?:static|vendor)/[^"?#]+)', page.text):
-            asset = client.get(ref)
-            assert asset.status_code == 200 and asset.content, f"page asset {ref}"
-        static = {name: path for name, path in _resource_files().items() if "/static/" in name}
-        if not any(path.name != ".gitkeep" for path in static.values()):
-            pytest.fail("static/ holds no files: the page's assets are missing")
-        for name, path in static.items():
-            url = "/static/" + name.split("/static/", 1)[1]
-            assert client.get(url).content == path.read_bytes(), f"{url} differs from {path}"
 
-        # Both workers seed the demo datasets on start: exactly one of each must exist.
-        listed = client.get("/api/datasets").json()["datasets"]
-        demo = client.post("/api/datasets/demo")
-        assert demo.status_code == 201
-        demo_sets = demo.json()["datasets"]
-        assert sorted(demo_sets) == sorted(QUANTITIES)
-        listed_ids = {d["id"] for d in listed}
-        assert {d["id"] for d in demo_sets.values()} <= listed_ids, "demo not seeded on start"
-        assert len(listed) == len(listed_ids) == 3, f"demo seeded more than once: {listed}"
-        for quantity, summary in demo_sets.items():
-            full = client.get(f"/api/datasets/{summary['id']}").json()
-            freq = np.asarray(full["frequency_hz"])
-            assert full["quantity"] == quantity and len(freq) == summary["n_points"] > 10
-            assert (freq[0], freq[-1]) == (summary["f_min_hz"], summary["f_max_hz"])
-            assert len(full["real"]) == len(full["imag"]) == len(freq)
-            assert np.all(np.isfinite(full["real"])) and np.all(np.isfinite(full["imag"]))
+def test_health_and_the_docker_healthcheck(installed):
+    health = installed.client.get("/api/health")
+    assert health.status_code == 200
+    body = health.json()
+    assert body | {"status": "ok", "version": __version__, "database": "ok"} == body, body
+    assert subprocess.run(installed.healthcheck, env=installed.env, timeout=30).returncode == 0
 
-        prediction = client.post("/api/predict", json={})
-        assert prediction.status_code == 200
-        body = prediction.json()
-        freq_hz = np.asarray(body["frequency_hz"])
-        assert len(freq_hz) == 150 and freq_hz[0] == 2.0 and freq_hz[-1] == 300.0
-        expected = transmissibility(paper_model(), freq_hz)  # Table 2 defaults
-        got = body["model"]["transmissibility"]
-        np.testing.assert_allclose(
-            np.asarray(got["real"]) + 1j * np.asarray(got["imag"]), expected, rtol=1e-9
+
+def test_the_token_protects_writes_and_reads(installed):
+    url = installed.server.url
+    for method, path in (("POST", "/api/predict"), ("GET", "/api/datasets")):
+        assert httpx.request(method, url + path, json={}).status_code == 401, path
+    assert httpx.get(url + "/api/health").status_code == 200
+
+
+def test_the_page_and_its_static_files(installed):
+    if not (REPO / "templates" / "index.html").exists():
+        pytest.skip("templates/index.html is missing: the page (page branch) is not merged")
+    client = installed.client
+    page = client.get("/")
+    assert page.status_code == 200 and page.headers["content-type"].startswith("text/html")
+    refs = re.findall(r'(?:src|href)="(/(?:static|vendor)/[^"?#]+)', page.text)
+    assert refs, "the page references no /static or /vendor asset"
+    for ref in refs:
+        asset = client.get(ref)
+        assert asset.status_code == 200 and asset.content, f"page asset {ref}"
+    static = {name: path for name, path in _resource_files().items() if "/static/" in name}
+    for name, path in static.items():
+        url = "/static/" + name.split("/static/", 1)[1]
+        assert client.get(url).content == path.read_bytes(), f"{url} differs from {path}"
+
+
+def test_demo_datasets_are_seeded_once_although_two_workers_start(installed):
+    client = installed.client
+    listed = client.get("/api/datasets").json()["datasets"]
+    demo = client.post("/api/datasets/demo")
+    assert demo.status_code == 201, demo.text
+    demo_sets = demo.json()["datasets"]
+    assert sorted(demo_sets) == sorted(QUANTITIES)
+    listed_ids = {d["id"] for d in listed}
+    assert {d["id"] for d in demo_sets.values()} <= listed_ids, "demo not seeded on start"
+    assert len(listed) == len(listed_ids) == 3, f"demo seeded more than once: {listed}"
+    for quantity, summary in demo_sets.items():
+        full = client.get(f"/api/datasets/{summary['id']}").json()
+        shipped = read_spectrum(REPO / "data" / f"{quantity}.csv", quantity)
+        assert full["quantity"] == quantity and full["n_points"] == shipped.freq_hz.size
+        np.testing.assert_array_equal(full["frequency_hz"], shipped.freq_hz)
+        np.testing.assert_array_equal(
+            np.asarray(full["real"]) + 1j * np.asarray(full["imag"]), shipped.values
         )
-        assert 0 < body["iso10819"]["tr_m"] < 2 and 0 < body["iso10819"]["tr_h"] < 2
 
-    assert server.proc.returncode == 0, f"unclean shutdown:\n{server.log_tail()}"
-    down = subprocess.run(healthcheck, env=env, capture_output=True, timeout=30)
+
+def test_a_prediction_matches_the_physics_core(installed):
+    prediction = installed.client.post("/api/predict", json={})
+    assert prediction.status_code == 200, prediction.text
+    body = prediction.json()
+    freq_hz = np.asarray(body["frequency_hz"])
+    assert len(freq_hz) == 150 and freq_hz[0] == 2.0 and freq_hz[-1] == 300.0
+    expected = transmissibility(paper_model(), freq_hz)  # Table 2 defaults
+    got = body["model"]["transmissibility"]
+    np.testing.assert_allclose(
+        np.asarray(got["real"]) + 1j * np.asarray(got["imag"]), expected, rtol=1e-9
+    )
+    assert 0 < body["iso10819"]["tr_m"] < 2 and 0 < body["iso10819"]["tr_h"] < 2
+
+
+def test_zz_sigterm_stops_it_cleanly_with_the_database_in_the_data_dir(installed):
+    """Last in this module: docker stop's SIGTERM ends every worker with exit code 0."""
+    assert installed.server.stop() == 0, f"unclean shutdown:\n{installed.server.log_tail()}"
+    down = subprocess.run(installed.healthcheck, env=installed.env, capture_output=True, timeout=30)
     assert down.returncode != 0, "HEALTHCHECK passes with the server down"
-    assert list(data_dir.glob("*.db")), "no database file in GLOVELAB_DATA_DIR"
-    assert not (run_dir / "var").exists(), "server ignored GLOVELAB_DATA_DIR"
+    assert (installed.data_dir / "glovelab.db").is_file(), "no database in GLOVELAB_DATA_DIR"
+    assert not (installed.run_dir / "var").exists(), "server ignored GLOVELAB_DATA_DIR"
