@@ -182,11 +182,6 @@ def test_a_mat_file_with_a_bad_data_type_is_refused_not_a_crash(code, tmp_path):
     assert child.stdout.startswith("refused:") and "crafted.mat" in child.stdout
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="app.io accepts '1E+999' as a number (float() overflows to inf): the phase case "
-    "leaks a RuntimeWarning, the value case a ValueError naming no file (found by this fuzz)",
-)
 @pytest.mark.parametrize(
     "text",
     [
@@ -196,6 +191,7 @@ def test_a_mat_file_with_a_bad_data_type_is_refused_not_a_crash(code, tmp_path):
     ids=["phase", "real"],
 )
 def test_an_overflowing_number_is_refused_naming_file_line_and_column(text):
+    """Regression (found by the fuzz): '1E+999' overflowed to inf and slipped through."""
     with pytest.raises(SpectrumFormatError) as refused:
         read_spectrum(text.encode(), "apparent_mass", name=LABEL)
     assert (refused.value.file, refused.value.line) == (LABEL, 2)
