@@ -9,15 +9,56 @@ import socket
 import subprocess
 import sys
 import time
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
 
-__all__ = ["PORTS", "REPO", "LiveServer", "checkout_command", "free_port", "server_env"]
+__all__ = [
+    "PORTS",
+    "POSTGRES_SKIP",
+    "REPO",
+    "LiveServer",
+    "checkout_command",
+    "free_port",
+    "postgres_schema",
+    "server_env",
+]
 
 REPO = Path(__file__).resolve().parents[2]
 #: Loopback ports these tests may bind (the deployment area's range).
 PORTS = range(18300, 18400)
+#: Why the PostgreSQL tests skip, or None when ``GLOVELAB_TEST_POSTGRES_URL`` is set.
+POSTGRES_SKIP = (
+    None
+    if os.environ.get("GLOVELAB_TEST_POSTGRES_URL")
+    else "GLOVELAB_TEST_POSTGRES_URL is not set: source .ci/postgres.sh (as root) to start a "
+    "loopback PostgreSQL cluster"
+)
+
+
+@contextmanager
+def postgres_schema() -> Iterator[tuple[str, str]]:
+    """Create a fresh schema in the test database; yield (URL selecting it, schema name).
+
+    The schema and everything in it is dropped on exit.
+    """
+    import sqlalchemy as sa
+
+    base = os.environ["GLOVELAB_TEST_POSTGRES_URL"]
+    schema = f"deploy_{uuid.uuid4().hex[:12]}"
+    engine = sa.create_engine(base)
+    with engine.begin() as conn:
+        conn.execute(sa.text(f'CREATE SCHEMA "{schema}"'))
+    url = sa.make_url(base).update_query_dict({"options": f"-csearch_path={schema}"})
+    try:
+        yield url.render_as_string(hide_password=False), schema
+    finally:
+        with engine.begin() as conn:
+            conn.execute(sa.text(f'DROP SCHEMA "{schema}" CASCADE'))
+        engine.dispose()
 
 
 def free_port() -> int:

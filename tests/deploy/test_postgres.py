@@ -5,22 +5,24 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import uuid
 
 import httpx
 import numpy as np
 import pytest
 import sqlalchemy as sa
 
-from tests.deploy.live_server import REPO, LiveServer, checkout_command, server_env
+from tests.deploy.live_server import (
+    POSTGRES_SKIP,
+    REPO,
+    LiveServer,
+    checkout_command,
+    postgres_schema,
+    server_env,
+)
 from tests.robustness.upload_client import arrays, payload
 
 URL = os.environ.get("GLOVELAB_TEST_POSTGRES_URL")
-needs_postgres = pytest.mark.skipif(
-    not URL,
-    reason="GLOVELAB_TEST_POSTGRES_URL is not set: source .ci/postgres.sh (as root) to start "
-    "a loopback PostgreSQL cluster",
-)
+needs_postgres = pytest.mark.skipif(POSTGRES_SKIP is not None, reason=str(POSTGRES_SKIP))
 
 
 def _source_script(env: dict) -> subprocess.CompletedProcess:
@@ -56,18 +58,9 @@ def test_postgres_script_keeps_a_url_the_caller_set():
 
 @pytest.fixture
 def schema_url():
-    """A fresh schema in the test database; yields a URL whose search_path selects it."""
-    schema = f"deploy_{uuid.uuid4().hex[:12]}"
-    engine = sa.create_engine(URL)
-    with engine.begin() as conn:
-        conn.execute(sa.text(f'CREATE SCHEMA "{schema}"'))
-    url = sa.make_url(URL).update_query_dict({"options": f"-csearch_path={schema}"})
-    try:
-        yield url.render_as_string(hide_password=False), schema
-    finally:
-        with engine.begin() as conn:
-            conn.execute(sa.text(f'DROP SCHEMA "{schema}" CASCADE'))
-        engine.dispose()
+    """A fresh schema in the test database (dropped afterwards): (URL, schema name)."""
+    with postgres_schema() as selected:
+        yield selected
 
 
 @needs_postgres

@@ -12,7 +12,13 @@ import httpx
 import numpy as np
 import pytest
 
-from tests.deploy.live_server import LiveServer, checkout_command, server_env
+from tests.deploy.live_server import (
+    POSTGRES_SKIP,
+    LiveServer,
+    checkout_command,
+    postgres_schema,
+    server_env,
+)
 from tests.robustness.upload_client import arrays
 
 pytestmark = pytest.mark.slow
@@ -23,9 +29,20 @@ CONCURRENCY = 20  # per process: up to 100 uploads in flight at once
 CLIENT = Path(__file__).with_name("upload_client.py")
 
 
-def test_concurrent_uploads_are_all_stored_or_cleanly_refused(tmp_path):
-    data_dir = tmp_path / "data"
-    env = server_env(data_dir, checkout=True, load_demo="false")
+@pytest.fixture(params=["sqlite", "postgresql"])
+def database(request, tmp_path):
+    """Settings of the database under test: the SQLite file (default) or a PostgreSQL schema."""
+    if request.param == "sqlite":
+        yield {}
+        return
+    if POSTGRES_SKIP:
+        pytest.skip(POSTGRES_SKIP)
+    with postgres_schema() as (url, _schema):
+        yield {"database_url": url}
+
+
+def test_concurrent_uploads_are_all_stored_or_cleanly_refused(database, tmp_path):
+    env = server_env(tmp_path / "data", checkout=True, load_demo="false", **database)
     server = LiveServer(checkout_command(), env, tmp_path, extra=["--workers", "2"])
     with server:
         start_at = time.time() + 3.0  # every client connects, then all fire together
@@ -64,7 +81,8 @@ def test_concurrent_uploads_are_all_stored_or_cleanly_refused(tmp_path):
     refused = [r for r in results if 400 <= r[1] < 500]
     ms = np.array([r[3] for r in results])
     print(
-        f"\nconcurrent uploads: processes={PROCESSES} requests={len(results)} "
+        f"\nconcurrent uploads ({'PostgreSQL' if database else 'SQLite'}): "
+        f"processes={PROCESSES} requests={len(results)} "
         f"acknowledged={len(acknowledged)} refused(4xx)={len(refused)} "
         f"failures(5xx or no answer)={len(server_errors) + len(no_answer)} "
         f"stored={len(stored)} data lost={len(set(acknowledged) - set(stored))} "
