@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     from app.web.settings import get_settings
 
     settings = get_settings()
-    workers = args.workers or settings.workers
+    workers = settings.workers if args.workers is None else args.workers
     if workers < 1:
         raise ValueError(f"--workers {workers} must be at least 1")
     if not 0 < args.port < 65536:

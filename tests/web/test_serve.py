@@ -94,3 +94,22 @@ def test_logs_shutdown_and_restart(tmp_path):
         assert httpx.get(f"{base}/api/jobs/{job_id}").json()["status"] in ("done", "failed")
     finally:
         stop(proc)
+
+
+def test_serve_refuses_bad_options(capsys):
+    from app.cli import main
+
+    assert main(["serve", "--workers", "0"]) == 2
+    assert "--workers 0 must be at least 1" in capsys.readouterr().err
+    assert main(["serve", "--port", "70000"]) == 2
+
+
+def test_bench_api_runs_a_small_burst(tmp_path):
+    env = {k: v for k, v in os.environ.items() if not k.startswith("GLOVELAB_")}
+    env["PYTHONPATH"] = str(ROOT)
+    cmd = [sys.executable, "-m", "app.cli", "bench", "api", "--requests", "60",
+           "--concurrency", "4", "--workers", "1"]  # fmt: skip
+    done = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    burst = [x for x in done.stdout.splitlines() if x.startswith("POST /api/predict ")]
+    assert len(burst) == 1 and "n=   60" in burst[0] and burst[0].endswith("errors 0")

@@ -59,7 +59,6 @@ _UPLOAD_BODY = {
     }
 }
 _ERRORS = {
-    401: {"model": ErrorResponse, "description": "API token missing or wrong"},
     413: {"model": ErrorResponse, "description": "Upload too large"},
     415: {"model": ErrorResponse, "description": "Neither multipart nor JSON"},
     422: {"model": ErrorResponse, "description": "Refused file or field (names line, column)"},
@@ -219,7 +218,6 @@ async def upload_dataset(request: Request, settings: SettingsDep, store: StoreDe
     "/api/datasets/demo",
     status_code=201,
     response_model=DemoDatasets,
-    responses={401: _ERRORS[401]},
 )
 def load_demo(store: StoreDep) -> dict:
     """Store the bundled demo datasets (idempotent: returns them when already stored)."""
@@ -256,7 +254,7 @@ def get_dataset(dataset_id: str, store: StoreDep) -> dict:
 @router.delete(
     "/api/datasets/{dataset_id}",
     status_code=204,
-    responses={404: {"model": ErrorResponse, "description": "No such dataset"}, 401: _ERRORS[401]},
+    responses={404: {"model": ErrorResponse, "description": "No such dataset"}},
 )
 def delete_dataset(dataset_id: str, request: Request, store: StoreDep) -> Response:
     """Delete a dataset."""
