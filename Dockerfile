@@ -36,10 +36,13 @@ RUN groupadd --system --gid 10001 glovelab \
 # Configuration by environment. Unset GLOVELAB_DATABASE_URL means the SQLite file in /data;
 # set it to e.g. postgresql+psycopg://user:password@host:5432/glovelab for PostgreSQL.
 # Set GLOVELAB_API_TOKEN (docker run -e) to require `Authorization: Bearer <token>` on writes.
+# GLOVELAB_SHUTDOWN_GRACE_S fits docker stop's default 10 s: running jobs get 8 s to finish and
+# are marked failed after that (raise it together with `docker run --stop-timeout`).
 ENV GLOVELAB_DATA_DIR=/data \
     GLOVELAB_WORKERS=2 \
     GLOVELAB_MAX_UPLOAD_BYTES=20971520 \
-    GLOVELAB_LOG_LEVEL=info
+    GLOVELAB_LOG_LEVEL=info \
+    GLOVELAB_SHUTDOWN_GRACE_S=8
 
 VOLUME /data
 WORKDIR /data

@@ -20,6 +20,7 @@ ENV_VARS = (
     "GLOVELAB_WORKERS",
     "GLOVELAB_MAX_UPLOAD_BYTES",
     "GLOVELAB_LOG_LEVEL",
+    "GLOVELAB_SHUTDOWN_GRACE_S",
 )
 
 
@@ -89,6 +90,7 @@ def test_data_volume_and_configuration_by_environment():
     assert env["GLOVELAB_DATA_DIR"] == "/data"
     assert int(env["GLOVELAB_WORKERS"]) >= 2
     assert int(env["GLOVELAB_MAX_UPLOAD_BYTES"]) > 0
+    assert float(env["GLOVELAB_SHUTDOWN_GRACE_S"]) < 10, "longer than docker stop's default 10 s"
     text = (REPO / "Dockerfile").read_text()
     for name in ENV_VARS:
         assert name in text, f"{name} is neither set nor documented in the Dockerfile"
