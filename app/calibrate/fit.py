@@ -39,8 +39,12 @@ DEFAULT_BAND_HZ: tuple[float, float] = (20.0, 200.0)
 _SAME_COST = 1e-6
 #: Candidate starts screened per local optimisation allowed.
 _SCREEN_PER_START = 32
-#: Screened candidates carried into the batched refinement, per start.
-_REFINE_PER_START = 2
+#: Values of each one-parameter scan, and how many of each scan are refined.
+_SCAN_POINTS = 9
+_SCAN_KEEP = 2
+#: The same over each parameter's whole bounds.
+_SCAN_WIDE = 13
+_SCAN_WIDE_KEEP = 1
 #: Batched Levenberg-Marquardt iterations before the exact local solver.
 _REFINE_ITERATIONS = 6
 #: Local-solver tolerances (ftol, xtol, gtol of least_squares).
@@ -171,6 +175,44 @@ def _start_region(space: Space, u0: np.ndarray, spread: float):
     return np.maximum(space.lo_u, u0 - width), np.minimum(space.hi_u, u0 + width)
 
 
+def _candidates(problem: Problem, u0: np.ndarray, starts: int, seed: int, spread: float):
+    """Return candidate starts for the batched refinement (the start itself first).
+
+    Two kinds, each costed in batched model calls and kept by cost:
+
+    - one-parameter scans: each free parameter on `_SCAN_POINTS` values across the start
+      region (best `_SCAN_KEEP` kept) and on `_SCAN_WIDE` across its whole bounds (best
+      `_SCAN_WIDE_KEEP`), the others at the start. They catch a single parameter far off,
+      such as a finger stiffness kr3 whose resonance sits elsewhere;
+    - Latin-hypercube samples, ``16 * starts`` within `spread` decades of the start and as many
+      over the whole bounds (where a basin far from it may hide, such as a large c2 standing in
+      for missing arm mass); the best ``starts - 1`` of them, split between the two.
+    """
+    space = problem.space
+    lo, hi = _start_region(space, u0, spread)
+    picked = [u0[None, :]]
+    scans = []
+    for j in range(u0.size):
+        for a, b, points in ((lo, hi, _SCAN_POINTS), (space.lo_u, space.hi_u, _SCAN_WIDE)):
+            scan = np.repeat(u0[None, :], points, axis=0)
+            scan[:, j] = np.linspace(a[j], b[j], points)
+            scans.append(scan)
+    costs = problem.costs(np.vstack(scans)).reshape(-1)
+    at = 0
+    for scan, keep in zip(scans, (_SCAN_KEEP, _SCAN_WIDE_KEEP) * u0.size, strict=True):
+        order = np.argsort(costs[at : at + len(scan)], kind="stable")
+        picked.append(scan[order[:keep]])
+        at += len(scan)
+    rng = np.random.default_rng(seed)
+    keep = starts - 1
+    regions = ((lo, hi), (space.lo_u, space.hi_u))
+    for (r_lo, r_hi), share in zip(regions, (keep - keep // 2, keep // 2), strict=True):
+        sampler = qmc.LatinHypercube(d=u0.size, seed=rng)
+        sample = r_lo + sampler.random(_SCREEN_PER_START * starts // 2) * (r_hi - r_lo)
+        picked.append(sample[np.argsort(problem.costs(sample), kind="stable")[:share]])
+    return np.vstack(picked)
+
+
 def _local(problem: Problem, u0: np.ndarray):
     lo, hi = problem.space.lo_u, problem.space.hi_u
     sol = least_squares(
@@ -246,10 +288,10 @@ def calibrate(
     """Fit the free parameters of `model` to measured spectra.
 
     Bounded least squares in the fit space (log of most parameters) from several starts: the
-    given (or default) parameter values, then Latin-hypercube candidates within `spread`
-    decades of them (``32 * starts``, costed in one batched model call), the best
-    ``2 * starts`` of which are carried into their basins together by batched
-    Levenberg-Marquardt steps before the exact solver polishes them, best first. The Jacobian
+    given (or default) parameter values as they are, then the best of many candidates
+    (one-parameter scans and Latin-hypercube samples near the start and over the whole bounds,
+    screened in batched model calls; see `_candidates`), carried into their basins together
+    by batched Levenberg-Marquardt steps, best first. The Jacobian
     is a forward difference taken in one batched model call. The search stops early once
     `agree` starts reached the same best cost. A Kelvin-Voigt glove fitted to its dynamic
     stiffness alone is solved in closed form.
@@ -340,16 +382,13 @@ def calibrate(
     else:
         method = "multi_start"
         report(0.0, "screening starts")
-        candidates = u0[None, :]
+        queue = u0[None, :]
         if starts > 1:
-            lo, hi = _start_region(space, u0, spread)
-            sampler = qmc.LatinHypercube(d=len(free), seed=np.random.default_rng(seed))
-            lhs = lo + sampler.random(_SCREEN_PER_START * starts) * (hi - lo)
-            order = np.argsort(problem.costs(lhs), kind="stable")
-            candidates = np.vstack([candidates, lhs[order[: _REFINE_PER_START * starts - 1]]])
-        report(0.05, f"refining {len(candidates)} candidates")
-        refined, refined_cost = batched_lm(problem, candidates, _REFINE_ITERATIONS)
-        queue = refined[np.argsort(refined_cost, kind="stable")[:starts]]
+            candidates = _candidates(problem, u0, starts, seed, spread)
+            report(0.05, f"refining {len(candidates)} candidates")
+            refined, refined_cost = batched_lm(problem, candidates, _REFINE_ITERATIONS)
+            order = np.argsort(refined_cost, kind="stable")[: starts - 1]
+            queue = np.vstack([queue, refined[order]])
         found = []
         need = min(agree or starts, starts)
         for i, u_start in enumerate(queue):

@@ -22,6 +22,8 @@ PREDICTORS: dict[str, Callable] = {
 
 #: Parameter sets per batched model call (bounds memory of the screening sweep).
 _BATCH = 512
+#: Largest change of any fit coordinate in one batched LM iteration (ln units).
+_MAX_STEP = 1.0
 #: Forward-difference step in the fit space (relative step in log space).
 _STEP = 1e-6
 
@@ -216,7 +218,7 @@ def batched_lm(problem: Problem, u: np.ndarray, iterations: int) -> tuple[np.nda
     lo, hi = problem.space.lo_u, problem.space.hi_u
     u = np.clip(np.array(u, dtype=float), lo, hi)
     k, n = u.shape
-    damping = np.full(k, 1e-2)
+    damping = np.full(k, 1.0)
     eye = np.eye(n)
     cost = None
     for _ in range(iterations):
@@ -232,6 +234,9 @@ def batched_lm(problem: Problem, u: np.ndarray, iterations: int) -> tuple[np.nda
         diag = np.einsum("kii->ki", a)
         lhs = a + (damping[:, None] * np.maximum(diag, 1e-12))[:, :, None] * eye
         step = -np.linalg.solve(lhs, g)[..., 0]
+        # at most one e-fold per coordinate and iteration: no leaps between basins (clipped
+        # per coordinate, so that a flat direction cannot shrink the others' steps)
+        step = np.clip(step, -_MAX_STEP, _MAX_STEP)
         trial = np.clip(u + step, lo, hi)
         trial_cost = problem.costs(trial)
         better = trial_cost < cost
