@@ -147,6 +147,13 @@ class Problem:
         """Return the residual vectors, shape ``(P, m)``, for fit coordinates ``(P, n)``."""
         u = np.atleast_2d(u)
         out = np.empty((u.shape[0], self.n_residuals))
+        with np.errstate(all="ignore"):  # a diverging trial point is handled below
+            self._fill(u, out)
+        # a parameter set where the model is singular gives non-finite residuals: make it
+        # unattractive rather than crash the optimiser
+        return np.nan_to_num(out, nan=1e100, posinf=1e100, neginf=-1e100)
+
+    def _fill(self, u: np.ndarray, out: np.ndarray) -> None:
         for start in range(0, u.shape[0], _BATCH):
             rows = slice(start, start + _BATCH)
             p = self.params(self.space.to_x(u[rows]))
@@ -157,9 +164,6 @@ class Problem:
                 r = residuals(self.objective, b.quantity, pred, b.measured, b.scale)
                 parts.append(np.sqrt(b.weight) * r)
             out[rows] = np.concatenate(parts, axis=-1)
-        # a parameter set where the model is singular gives non-finite residuals: make it
-        # unattractive rather than crash the optimiser
-        return np.nan_to_num(out, nan=1e150, posinf=1e150, neginf=-1e150)
 
     def costs(self, u) -> np.ndarray:
         """Return the sum of squared residuals of each row of ``(P, n)`` coordinates."""

@@ -100,12 +100,15 @@ def _profile_end(problem, u_best, j, threshold, bound, first_step) -> float:
     the crossing by Brent's method inside the last step.
     """
     visited = [(float(u_best[j]), u_best)]
+    known: dict[float, float] = {}
 
     def excess(t):
-        nearest = min(visited, key=lambda item: abs(item[0] - t))[1]
-        cost, u = _profile_cost(problem, nearest, j, t)
-        visited.append((t, u))
-        return cost - threshold
+        if t not in known:  # Brent's method re-evaluates the bracket ends
+            nearest = min(visited, key=lambda item: abs(item[0] - t))[1]
+            cost, u = _profile_cost(problem, nearest, j, t)
+            visited.append((t, u))
+            known[t] = cost - threshold
+        return known[t]
 
     direction = np.sign(bound - u_best[j])
     inner, step = float(u_best[j]), max(first_step, 1e-6)

@@ -265,3 +265,24 @@ def test_intervals_cover_truth_in_40_seeded_trials(model):
     # there the data do bound them: flagged in all but a few
     for name, n in flagged.items():
         assert n / trials >= 0.9, (name, n)
+
+
+def test_other_glove_law_fitted_nonlinearly(model):
+    # a Zener (standard linear solid) foam: no closed form, the nonlinear path takes over
+    def zener(omega, p):
+        tau = 1 / (2 * np.pi * p["fz_hz"])
+        return p["k4"] + p["kz"] * 1j * omega * tau / (1 + 1j * omega * tau) + 1j * omega * p["c4"]
+
+    table = ParameterTable(
+        [
+            Parameter("kz", "N/m", 300.0, (1.0, 1e5), "Zener arm stiffness", "stiffness"),
+            Parameter("fz_hz", "Hz", 100.0, (1.0, 2000.0), "Zener corner frequency", "other"),
+        ]
+    )
+    zmodel = model.extend("zener", table, glove=zener)
+    truth = {"k4": 3600.0, "c4": 12.0, "kz": 500.0, "fz_hz": 150.0}
+    ks = synthetic_spectrum(zmodel, "dynamic_stiffness", F, truth, 0.0, 0.0)
+    result = calibrate_glove(zmodel, ks, free=("k4", "c4", "kz", "fz_hz"), band_hz=(2, 300))
+    assert result.method == "multi_start"
+    for name, value in truth.items():
+        assert result.values[name] == pytest.approx(value, rel=1e-5), name
