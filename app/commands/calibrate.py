@@ -94,7 +94,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "calibrate",
         help="fit the hand model to an apparent mass or the glove model to a dynamic stiffness",
         description="Bounded multi-start least-squares calibration with standard errors, "
-        "95 % intervals, identifiability and goodness of fit.",
+        "95 % intervals, identifiability and goodness of fit. --set / --params give start "
+        "values of free parameters and values of fixed ones (a hand result.json may be "
+        "passed to --params of the glove calibration).",
     )
     which = parser.add_subparsers(dest="part", metavar="PART", required=True)
     hand = which.add_parser(
@@ -103,7 +105,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog=parameter_help(model),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    hand.add_argument("--apparent-mass", type=Path, required=True, metavar="A.csv")
+    hand.add_argument(
+        "--apparent-mass",
+        type=Path,
+        required=True,
+        metavar="A.csv",
+        help="measured apparent mass at the palm (spectrum CSV, kg)",
+    )
     hand.add_argument(
         "--transmissibility",
         type=Path,
@@ -124,7 +132,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog=parameter_help(model),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    glove.add_argument("--dynamic-stiffness", type=Path, required=True, metavar="K.csv")
+    glove.add_argument(
+        "--dynamic-stiffness",
+        type=Path,
+        required=True,
+        metavar="K.csv",
+        help="measured glove dynamic stiffness (spectrum CSV, N/m)",
+    )
     _add_common(glove, GLOVE_FREE)
 
 
