@@ -378,7 +378,7 @@ def calibrate(
     if u_best is not None:
         method, n_starts, n_best = "closed_form", 1, 1
         cost_best = float(problem.costs(u_best[None, :])[0])
-        report(0.8, "closed form")
+        report(0.0, "closed form (Kelvin-Voigt linear least squares)")
     else:
         method = "multi_start"
         report(0.0, "screening starts")
