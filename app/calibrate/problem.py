@@ -196,16 +196,12 @@ class Problem:
         return r[0], ((r[1:] - r[0]) / h[:, None]).T
 
 
-def batched_lm(
-    problem: Problem, u: np.ndarray, iterations: int, fixed: int | None = None
-) -> tuple[np.ndarray, np.ndarray]:
+def batched_lm(problem: Problem, u: np.ndarray, iterations: int) -> tuple[np.ndarray, np.ndarray]:
     """Improve many starts at once by Levenberg-Marquardt steps clipped to the bounds.
 
     Every iteration costs two batched model calls (the Jacobians of all starts, then the trial
     points), whatever the number of starts: a cheap way to carry a whole population of
     candidates into their basins before the exact local solver polishes the best of them.
-    Steps are only accepted when they lower the cost, so the returned cost never exceeds the
-    starting one.
 
     Parameters
     ----------
@@ -215,8 +211,6 @@ def batched_lm(
         Starts in the fit space, shape ``(K, n)``.
     iterations : int
         Number of LM iterations.
-    fixed : int, optional
-        Index of a fit coordinate held at its starting value (profile likelihood).
 
     Returns
     -------
@@ -228,28 +222,25 @@ def batched_lm(
     lo, hi = problem.space.lo_u, problem.space.hi_u
     u = np.clip(np.array(u, dtype=float), lo, hi)
     k, n = u.shape
-    moving = np.array([j for j in range(n) if j != fixed], dtype=int)
-    nm = moving.size
     damping = np.full(k, 1.0)
-    eye = np.eye(n)[moving]  # (nm, n): one perturbed coordinate per row
-    eye_m = np.eye(nm)
+    eye = np.eye(n)
     cost = None
     for _ in range(iterations):
-        h = _STEP * np.maximum(1.0, np.abs(u[:, moving]))
-        h = np.where(u[:, moving] + h > hi[moving], -h, h)
+        h = _STEP * np.maximum(1.0, np.abs(u))
+        h = np.where(u + h > hi, -h, h)
         stacked = np.concatenate([u[:, None, :], u[:, None, :] + h[:, :, None] * eye], axis=1)
-        r = problem.residuals(stacked.reshape(-1, n)).reshape(k, nm + 1, -1)
+        r = problem.residuals(stacked.reshape(-1, n)).reshape(k, n + 1, -1)
         r0 = r[:, 0]
         cost = np.einsum("km,km->k", r0, r0)
-        jac = (r[:, 1:] - r0[:, None]) / h[:, :, None]  # (K, nm, m)
+        jac = (r[:, 1:] - r0[:, None]) / h[:, :, None]  # (K, n, m)
         a = jac @ jac.transpose(0, 2, 1)
         g = jac @ r0[:, :, None]
         diag = np.einsum("kii->ki", a)
-        lhs = a + (damping[:, None] * np.maximum(diag, 1e-12))[:, :, None] * eye_m
-        step = np.zeros_like(u)
+        lhs = a + (damping[:, None] * np.maximum(diag, 1e-12))[:, :, None] * eye
+        step = -np.linalg.solve(lhs, g)[..., 0]
         # at most one e-fold per coordinate and iteration: no leaps between basins (clipped
         # per coordinate, so that a flat direction cannot shrink the others' steps)
-        step[:, moving] = np.clip(-np.linalg.solve(lhs, g)[..., 0], -_MAX_STEP, _MAX_STEP)
+        step = np.clip(step, -_MAX_STEP, _MAX_STEP)
         trial = np.clip(u + step, lo, hi)
         trial_cost = problem.costs(trial)
         better = trial_cost < cost

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.optimize import brentq, least_squares
 from scipy.stats import chi2
 
-from .problem import Problem, batched_lm
+from .problem import Problem
 
 __all__ = ["CHI2_95", "IDENTIFIABLE_RATIO", "Uncertainty", "assess"]
 
@@ -21,8 +21,6 @@ _AT_BOUND = 1e-4
 #: Precision of profile-likelihood interval ends, relative to the first step out (the Wald
 #: half-width, at most 0.5 in the fit space).
 _PROFILE_XTOL = 0.02
-#: Batched LM iterations of the profile walk points.
-_PROFILE_ITERATIONS = 6
 #: Relative mismatch of the cost rise at a Wald end that calls for the profile likelihood.
 _WALD_MISMATCH = 0.25
 #: Relative singular-value floor of the Jacobian (directions below carry no information).
@@ -94,27 +92,14 @@ def _profile_cost(problem: Problem, start: np.ndarray, j: int, t: float):
     return 2.0 * float(sol.cost), full(sol.x)
 
 
-def _profile_end(problem, u_best, j, threshold, s2, bound, first_step) -> float:
+def _profile_end(problem, u_best, j, threshold, bound, first_step) -> float:
     """Return the fit coordinate where the profile crosses `threshold` going towards `bound`.
 
-    Walks out from the optimum in tripling steps up to the bound. All walk points are first
-    re-optimised together by batched LM steps with coordinate ``j`` held (`batched_lm`), whose
-    costs bound the profile from above: a point below the threshold is inside the interval
-    for certain. The first point above it is checked by the exact re-optimisation, and the
-    crossing is then located by Brent's method inside the last step, every evaluation warm-
-    started from the nearest point already solved.
+    Walks out from the optimum in tripling steps (each re-optimisation warm-started from the
+    previous one) until the cost exceeds the threshold or the bound is reached, then locates
+    the crossing by Brent's method inside the last step.
     """
-    u_j = float(u_best[j])
-    direction = np.sign(bound - u_j)
-    walk, step = [], max(first_step, 1e-6)
-    while direction * (u_j + direction * step - bound) < 0:
-        walk.append(u_j + direction * step)
-        step *= 3
-    walk.append(float(bound))
-    rows = np.repeat(u_best[None, :], len(walk), axis=0)
-    rows[:, j] = walk
-    solved, upper = batched_lm(problem, rows, _PROFILE_ITERATIONS, fixed=j)
-    visited = [(u_j, u_best), *zip(walk, solved, strict=True)]
+    visited = [(float(u_best[j]), u_best)]
     known: dict[float, float] = {}
 
     def excess(t):
@@ -125,19 +110,21 @@ def _profile_end(problem, u_best, j, threshold, s2, bound, first_step) -> float:
             known[t] = cost - threshold
         return known[t]
 
-    inner = u_j
-    known[u_j] = -CHI2_95 * s2
-    for t, cost in zip(walk, upper, strict=True):
-        if cost > threshold and excess(t) > 0:
+    direction = np.sign(bound - u_best[j])
+    inner, step = float(u_best[j]), max(first_step, 1e-6)
+    while True:
+        outer = float(u_best[j] + direction * step)
+        if direction * (outer - bound) >= 0:
+            if excess(float(bound)) <= 0:
+                return float(bound)
+            outer = float(bound)
             break
-        # inside for certain; the upper bound serves Brent's interpolation at this end
-        inner = t
-        known.setdefault(t, cost - threshold)
-    else:
-        return float(bound)
+        if excess(outer) > 0:
+            break
+        inner, step = outer, 3 * step
     # the end to a fraction of the Wald half-width, or of its distance for a wide interval
-    xtol = _PROFILE_XTOL * max(first_step, 0.5 * abs(t - u_j))
-    return float(brentq(excess, inner, t, xtol=xtol))
+    xtol = _PROFILE_XTOL * max(first_step, 0.5 * abs(outer - u_best[j]))
+    return float(brentq(excess, inner, outer, xtol=xtol))
 
 
 def _nonlinear(problem, u_best, cost_best, s2, jac, usable) -> np.ndarray:
@@ -220,7 +207,7 @@ def assess(
                 ends[j, side] = bound
             elif wanted:
                 ends[j, side] = _profile_end(
-                    problem, u_best, j, threshold, s2, bound, min(1.96 * sigma_u[j], 0.5)
+                    problem, u_best, j, threshold, bound, min(1.96 * sigma_u[j], 0.5)
                 )
             if wanted and name not in profiled:
                 profiled.append(name)
