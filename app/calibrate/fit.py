@@ -41,7 +41,7 @@ _SAME_COST = 1e-6
 _SCREEN_PER_START = 32
 #: Values of each one-parameter scan, and how many of each scan are refined.
 _SCAN_POINTS = 9
-_SCAN_KEEP = 2
+_SCAN_KEEP = 1
 #: The same over each parameter's whole bounds.
 _SCAN_WIDE = 13
 _SCAN_WIDE_KEEP = 1
