@@ -7,10 +7,16 @@ import pytest
 
 from app.calibrate.synthetic import synthetic_spectrum
 from app.cli import main
-from app.commands._common import write_canonical_csv
 from app.physics import paper_model
 
 F = np.arange(2.0, 300.0 + 1, 2.0)
+
+
+def _write_csv(spectrum, path):
+    """Write the canonical CSV (``frequency_hz,real,imag``) by hand, independent of app.io."""
+    rows = np.column_stack([spectrum.freq_hz, spectrum.values.real, spectrum.values.imag])
+    header = f"# quantity: {spectrum.quantity}\nfrequency_hz,real,imag"
+    np.savetxt(path, rows, delimiter=",", header=header, comments="", fmt="%.17g")
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +26,7 @@ def files(tmp_path_factory):
     out = {}
     for q, seed in (("apparent_mass", 1), ("dynamic_stiffness", 2), ("transmissibility", 3)):
         out[q] = root / f"{q}.csv"
-        write_canonical_csv(synthetic_spectrum(model, q, F, seed=seed), out[q])
+        _write_csv(synthetic_spectrum(model, q, F, seed=seed), out[q])
     return out
 
 
