@@ -286,3 +286,22 @@ def test_other_glove_law_fitted_nonlinearly(model):
     assert result.method == "multi_start"
     for name, value in truth.items():
         assert result.values[name] == pytest.approx(value, rel=1e-5), name
+
+
+def test_band_per_quantity_and_bounds_override(model):
+    am = synthetic_spectrum(model, "apparent_mass", F, seed=14)
+    tr = synthetic_spectrum(model, "transmissibility", F, seed=15)
+    result = calibrate(
+        model,
+        {"apparent_mass": am, "transmissibility": tr},
+        ("k1", "c1", "kr3", "m_ts"),
+        band_hz={"apparent_mass": (20.0, 200.0), "transmissibility": (30.0, 100.0)},
+        bounds={"k1": (2500.0, 5000.0)},
+    )
+    assert result.band_hz == {"apparent_mass": (20.0, 200.0), "transmissibility": (30.0, 100.0)}
+    assert result.n_points == 91 + 36
+    assert result.bounds["k1"] == (2500.0, 5000.0)
+    assert result.values["k1"] == pytest.approx(2500.0)  # truth 2345 lies below the bounds
+    assert result.at_bound["k1"]
+    with pytest.raises(ValueError, match="band_hz names dynamic_stiffness"):
+        calibrate(model, {"apparent_mass": am}, ("k1",), band_hz={"dynamic_stiffness": (20, 200)})
