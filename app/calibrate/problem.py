@@ -22,6 +22,8 @@ PREDICTORS: dict[str, Callable] = {
 
 #: Parameter sets per batched model call (bounds memory of the screening sweep).
 _BATCH = 512
+#: Largest change of any fit coordinate in one batched LM iteration (ln units).
+_MAX_STEP = 1.0
 #: Forward-difference step in the fit space (relative step in log space).
 _STEP = 1e-6
 
@@ -145,6 +147,13 @@ class Problem:
         """Return the residual vectors, shape ``(P, m)``, for fit coordinates ``(P, n)``."""
         u = np.atleast_2d(u)
         out = np.empty((u.shape[0], self.n_residuals))
+        with np.errstate(all="ignore"):  # a diverging trial point is handled below
+            self._fill(u, out)
+        # a parameter set where the model is singular gives non-finite residuals: make it
+        # unattractive rather than crash the optimiser
+        return np.nan_to_num(out, nan=1e100, posinf=1e100, neginf=-1e100)
+
+    def _fill(self, u: np.ndarray, out: np.ndarray) -> None:
         for start in range(0, u.shape[0], _BATCH):
             rows = slice(start, start + _BATCH)
             p = self.params(self.space.to_x(u[rows]))
@@ -155,9 +164,6 @@ class Problem:
                 r = residuals(self.objective, b.quantity, pred, b.measured, b.scale)
                 parts.append(np.sqrt(b.weight) * r)
             out[rows] = np.concatenate(parts, axis=-1)
-        # a parameter set where the model is singular gives non-finite residuals: make it
-        # unattractive rather than crash the optimiser
-        return np.nan_to_num(out, nan=1e150, posinf=1e150, neginf=-1e150)
 
     def costs(self, u) -> np.ndarray:
         """Return the sum of squared residuals of each row of ``(P, n)`` coordinates."""
@@ -216,7 +222,7 @@ def batched_lm(problem: Problem, u: np.ndarray, iterations: int) -> tuple[np.nda
     lo, hi = problem.space.lo_u, problem.space.hi_u
     u = np.clip(np.array(u, dtype=float), lo, hi)
     k, n = u.shape
-    damping = np.full(k, 1e-2)
+    damping = np.full(k, 1.0)
     eye = np.eye(n)
     cost = None
     for _ in range(iterations):
@@ -232,6 +238,9 @@ def batched_lm(problem: Problem, u: np.ndarray, iterations: int) -> tuple[np.nda
         diag = np.einsum("kii->ki", a)
         lhs = a + (damping[:, None] * np.maximum(diag, 1e-12))[:, :, None] * eye
         step = -np.linalg.solve(lhs, g)[..., 0]
+        # at most one e-fold per coordinate and iteration: no leaps between basins (clipped
+        # per coordinate, so that a flat direction cannot shrink the others' steps)
+        step = np.clip(step, -_MAX_STEP, _MAX_STEP)
         trial = np.clip(u + step, lo, hi)
         trial_cost = problem.costs(trial)
         better = trial_cost < cost

@@ -265,3 +265,43 @@ def test_intervals_cover_truth_in_40_seeded_trials(model):
     # there the data do bound them: flagged in all but a few
     for name, n in flagged.items():
         assert n / trials >= 0.9, (name, n)
+
+
+def test_other_glove_law_fitted_nonlinearly(model):
+    # a Zener (standard linear solid) foam: no closed form, the nonlinear path takes over
+    def zener(omega, p):
+        tau = 1 / (2 * np.pi * p["fz_hz"])
+        return p["k4"] + p["kz"] * 1j * omega * tau / (1 + 1j * omega * tau) + 1j * omega * p["c4"]
+
+    table = ParameterTable(
+        [
+            Parameter("kz", "N/m", 300.0, (1.0, 1e5), "Zener arm stiffness", "stiffness"),
+            Parameter("fz_hz", "Hz", 100.0, (1.0, 2000.0), "Zener corner frequency", "other"),
+        ]
+    )
+    zmodel = model.extend("zener", table, glove=zener)
+    truth = {"k4": 3600.0, "c4": 12.0, "kz": 500.0, "fz_hz": 150.0}
+    ks = synthetic_spectrum(zmodel, "dynamic_stiffness", F, truth, 0.0, 0.0)
+    result = calibrate_glove(zmodel, ks, free=("k4", "c4", "kz", "fz_hz"), band_hz=(2, 300))
+    assert result.method == "multi_start"
+    for name, value in truth.items():
+        assert result.values[name] == pytest.approx(value, rel=1e-5), name
+
+
+def test_band_per_quantity_and_bounds_override(model):
+    am = synthetic_spectrum(model, "apparent_mass", F, seed=14)
+    tr = synthetic_spectrum(model, "transmissibility", F, seed=15)
+    result = calibrate(
+        model,
+        {"apparent_mass": am, "transmissibility": tr},
+        ("k1", "c1", "kr3", "m_ts"),
+        band_hz={"apparent_mass": (20.0, 200.0), "transmissibility": (30.0, 100.0)},
+        bounds={"k1": (2500.0, 5000.0)},
+    )
+    assert result.band_hz == {"apparent_mass": (20.0, 200.0), "transmissibility": (30.0, 100.0)}
+    assert result.n_points == 91 + 36
+    assert result.bounds["k1"] == (2500.0, 5000.0)
+    assert result.values["k1"] == pytest.approx(2500.0)  # truth 2345 lies below the bounds
+    assert result.at_bound["k1"]
+    with pytest.raises(ValueError, match="band_hz names dynamic_stiffness"):
+        calibrate(model, {"apparent_mass": am}, ("k1",), band_hz={"dynamic_stiffness": (20, 200)})
