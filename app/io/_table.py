@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
+from ._matfile import check_mat
 from .errors import SpectrumFormatError
 
 __all__ = [
@@ -302,16 +303,15 @@ def _number(cell: str, decimal_comma: bool, label: str, line: int, column: int, 
     )
 
 
-def load_mat(src: Source) -> dict[str, np.ndarray]:
-    """Return the variables of a MAT file as arrays, refusing unreadable files."""
+def load_mat(src: Source, max_bytes: int) -> dict[str, np.ndarray]:
+    """Return the variables of a MAT file as arrays, refusing unreadable files.
+
+    The element structure is checked first (`check_mat`): scipy's reader crashes the process on
+    some malformed files. `max_bytes` bounds the size of compressed variables once inflated.
+    """
+    data = check_mat(src.data, src.label, max_bytes)
     try:
-        raw = scipy.io.loadmat(io.BytesIO(src.data), squeeze_me=True)
-    except NotImplementedError:
-        raise SpectrumFormatError(
-            "MATLAB v7.3 (HDF5) files are not supported: expected a file saved with "
-            "save(..., '-v7')",
-            src.label,
-        ) from None
+        raw = scipy.io.loadmat(io.BytesIO(data), squeeze_me=True)
     except Exception as exc:  # scipy raises many types for corrupt files
         raise SpectrumFormatError(
             f"not a readable MATLAB .mat file ({exc}): expected a MAT file saved with -v7 or "

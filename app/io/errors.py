@@ -13,7 +13,8 @@ class SpectrumFormatError(ValueError):
     file : str
         File name as given.
     line : int or None
-        1-based line number of the problem (for MAT and JSON input: the 1-based element index).
+        1-based line number of the problem (for MAT and JSON input: the 1-based element index;
+        a malformed MAT file structure is located by "at byte N" in the message instead).
     column : int or str or None
         1-based column number (for MAT and JSON input: the variable or field name).
     """

@@ -107,7 +107,7 @@ def read_spectrum(
     _check_quantity(quantity)
     src = load_source(source, name, max_bytes)
     if is_mat(src):
-        return _from_mat(load_mat(src), quantity, src.label)
+        return _from_mat(load_mat(src, max_bytes), quantity, src.label)
     text = decode(src)
     if text.lstrip().startswith(("{", "[")):
         try:

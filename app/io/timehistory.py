@@ -124,7 +124,7 @@ def read_time_history(
     """
     src = load_source(source, name, max_bytes)
     if is_mat(src):
-        return _from_mat(load_mat(src), src.label)
+        return _from_mat(load_mat(src, max_bytes), src.label)
     table = parse_table(decode(src), src.label, "time_s and channel columns")
     label, hl = src.label, table.header_line
     time_cols = [j for j, n in enumerate(table.names) if n in _TIME]

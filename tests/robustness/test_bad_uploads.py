@@ -69,12 +69,9 @@ def test_fuzzed_uploads_get_201_or_a_4xx_never_a_5xx(server):
     )
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="scipy.io.loadmat segfaults on a MAT element with a reserved data type code, "
-    "which kills the server process: app.io must refuse such files before scipy reads them",
-)
 def test_a_crafted_mat_upload_is_refused_and_the_server_stays_up(tmp_path):
+    """Regression: a MAT element with a reserved data type code segfaulted scipy.io.loadmat and
+    killed the server process; app.io now refuses such files before scipy reads them."""
     env = server_env(tmp_path / "data", checkout=True, load_demo="false")
     with LiveServer(checkout_command(), env, tmp_path) as live:
         try:

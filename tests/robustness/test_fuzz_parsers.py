@@ -155,14 +155,10 @@ def test_mat_readers_raise_only_documented_errors(kind, tmp_path):
     _report(f"read_{kind} (mutated MAT)", Counter(json.loads(child.stdout.splitlines()[-1])))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="scipy.io.loadmat (1.17) segfaults on an element whose data type code is reserved "
-    "(8) or out of range (>= 20): app.io must refuse such MAT files before scipy reads them "
-    "(found by this fuzz; see scipy PR #25349)",
-)
 @pytest.mark.parametrize("code", [8, 88])
 def test_a_mat_file_with_a_bad_data_type_is_refused_not_a_crash(code, tmp_path):
+    """Regression (found by this fuzz): scipy.io.loadmat (1.17) segfaults on an element whose
+    data type code is reserved (8) or out of range (>= 20); app.io checks the structure first."""
     crafted = tmp_path / "crafted.mat"
     crafted.write_bytes(mat_with_data_type(code))
     probe = (
