@@ -24,7 +24,8 @@ Level 5, as walked here:
   of 0 bytes is an empty array. The sub-elements must fill their miMATRIX exactly.
 
 Level 4 (no text header; a zero byte in the first four): per variable five int32 (type code
-MOPT, rows, columns, imaginary flag, name length), the name, then the data.
+MOPT, rows, columns, imaginary flag, name length), the name ending in a NUL byte, then
+rows x columns numbers (twice for complex); a sparse matrix is stored as its (i, j, value) rows.
 
 A valid level-5 file is returned with every compressed element inflated, so scipy reads exactly
 the bytes that were checked and inflates nothing itself.
@@ -119,11 +120,11 @@ def check_mat(data: bytes, label: str, max_bytes: int) -> bytes:
             pos = start + nbytes
         elif mtype == _MATRIX:
             end = walker.matrix(pos, len(data), 1)
-            parts.append(data[pos:end])
+            parts.append(memoryview(data)[pos:end])
             pos = end
         else:
             walker.fail(pos, f"a top-level {_type_name(mtype)} element", "miMATRIX or miCOMPRESSED")
-    return b"".join(parts)
+    return b"".join(parts) if inflated else data  # without compression, parts make up data
 
 
 def _fail(label: str, where: str, offset: int, problem: str, expected: str):
@@ -264,7 +265,7 @@ class _Walker:
         elif mclass == _CHAR:
             p = self._chars(p, end, count)
         elif mclass == _SPARSE:
-            p = self._sparse(p, end, dims, is_complex)
+            p = self._sparse(p, end, dims, is_complex, is_logical)
         elif mclass in (_CELL, _FUNCTION):
             p = self._matrices(p, end, depth, 1 if mclass == _FUNCTION else count)
         else:  # struct or object
@@ -283,11 +284,13 @@ class _Walker:
             endian = "" if mtype == _UTF8 else {"<": "-le", ">": "-be"}[self.order]
             codec = {16: "utf-8", 17: "utf-16", 18: "utf-32"}[mtype] + endian
             n, left = len(self.buf[start : start + nbytes].decode(codec, "replace")), 0
+        if nbytes == 0 and count <= len(self.buf):
+            return stop  # blanks, as scipy reads an empty element (MATLAB writes some)
         if left or n != count:
             self.fail(p, f"{n} characters", f"{count} (the product of the dimensions)")
         return stop
 
-    def _sparse(self, p: int, end: int, dims, is_complex: int) -> int:
+    def _sparse(self, p: int, end: int, dims, is_complex: int, is_logical: int) -> int:
         if dims.size != 2:
             self.fail(p, f"a sparse array of {dims.size} dimensions", "2 dimensions")
         rows, cols = int(dims[0]), int(dims[1])
@@ -299,6 +302,10 @@ class _Walker:
             self.fail(at, "column starts out of order", f"0 rising to at most {ir.size}")
         if nnz and (ir[:nnz].min() < 0 or ir[:nnz].max() >= rows):
             self.fail(at, "row indices out of range", f"indices from 0 to {rows - 1}")
+        if is_logical:  # MATLAB stores logical values as nnz bytes, whatever the declared type
+            _, nbytes, _, stop = self.element(p, end, "values", _DTYPES, _NUMERIC_EXPECTED)
+            if nbytes == nnz:
+                return stop
         p, real = self.values(p, end, "real part")
         if is_complex:
             p, _ = self.values(p, end, "imaginary part", count=real.size)
@@ -340,8 +347,6 @@ def _check_v4(data: bytes, label: str) -> None:
         m, o, p, t = mopt // 1000, mopt // 100 % 10, mopt // 10 % 10, mopt % 10
         if not 0 <= mopt <= 5000 or m != (order == ">") or o or p > 5 or t > 2:
             _fail(label, "", pos, f"MAT v4 type code {mopt}", f"{int(order == '>')}0PT, P <= 5")
-        if t == 2:
-            _fail(label, "", pos, "a MAT v4 sparse matrix", "a full or text matrix")
         if imagf not in (0, 1) or rows < 0 or cols < 0 or namlen < 1:
             _fail(
                 label,

@@ -319,20 +319,56 @@ def test_a_compressed_element_may_not_inflate_past_the_size_limit():
     assert "inflates past the limit" in refused.reason and "at most" in refused.reason
 
 
-def test_mat_v4_files_still_load_and_sparse_or_broken_ones_are_refused(tmp_path):
+def test_mat_v4_files_still_load_and_broken_ones_are_refused(tmp_path):
     path = tmp_path / "v4.mat"
     path.write_bytes(_savemat({"frequency_hz": F, "real": H.real, "imag": H.imag}, format="4"))
     np.testing.assert_array_equal(read_spectrum(path, "apparent_mass").values, H)
-    path.write_bytes(_savemat({"frequency_hz": F, "values": H}, format="4"))
+    sparse = scipy.sparse.csc_array(np.eye(2) * 1j)
+    path.write_bytes(_savemat({"frequency_hz": F, "values": H, "sp": sparse}, format="4"))
     np.testing.assert_array_equal(read_spectrum(path, "apparent_mass").values, H)
-    v4 = _savemat({"frequency_hz": F, "sp": scipy.sparse.csc_array(np.eye(2))}, format="4")
-    with pytest.raises(SpectrumFormatError, match="MAT v4 sparse matrix at byte 89"):
-        read_spectrum(v4, "apparent_mass", name=LABEL)
     v4 = _savemat({"frequency_hz": F}, format="4")
     with pytest.raises(SpectrumFormatError, match="running past the end at byte 0"):
         read_spectrum(v4[:-8], "apparent_mass", name=LABEL)
-    with pytest.raises(SpectrumFormatError, match="type code 9"):
+    with pytest.raises(SpectrumFormatError, match="type code 9 at byte 0"):
         read_spectrum(_with_word(v4, 0, 9), "apparent_mass", name=LABEL)
+    with pytest.raises(SpectrumFormatError, match="name without a final NUL byte at byte 20"):
+        read_spectrum(v4[:32] + b"X" + v4[33:], "apparent_mass", name=LABEL)
+
+
+SCIPY_MAT_FILES = sorted((Path(scipy.io.matlab.__file__).parent / "tests" / "data").glob("*.mat"))
+
+
+def _loadmat(data: bytes):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # some of these files are odd on purpose
+        return scipy.io.loadmat(io.BytesIO(data))
+
+
+@pytest.mark.skipif(not SCIPY_MAT_FILES, reason="scipy is installed without its test data")
+def test_matlab_written_files_of_scipys_test_suite_pass_the_check_unchanged():
+    """About 100 files written by MATLAB (v4, v5, v6, v7; both byte orders) and Octave."""
+    outcome = Counter()
+    for path in SCIPY_MAT_FILES:
+        data = path.read_bytes()
+        try:
+            reference = _loadmat(data)
+        except Exception:
+            reference = None
+        try:
+            checked = check_mat(data, path.name, 10**8)
+        except SpectrumFormatError:
+            assert reference is None, f"{path.name}: scipy reads it, the check refuses it"
+            outcome["refused by both"] += 1
+            continue
+        assert reference is not None, f"{path.name}: scipy refuses it, the check passes it"
+        got = _loadmat(checked)
+        with np.printoptions(threshold=sys.maxsize):
+            assert {k: repr(v) for k, v in got.items() if k != "__header__"} == {
+                k: repr(v) for k, v in reference.items() if k != "__header__"
+            }, path.name
+        outcome["read alike"] += 1
+    print(f"\nscipy's MAT test files: {dict(outcome)}")
+    assert outcome["read alike"] >= 50
 
 
 # -- fuzz: mutated tags of valid files, in a child process (a segfault fails, not kills) -------
