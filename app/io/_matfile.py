@@ -199,9 +199,9 @@ class _Walker:
             self.fail(pos, f"{role} of {_type_name(mtype)}", expected)
         return mtype, nbytes, start, stop
 
-    def values(self, pos: int, end: int, role: str, allowed=_DTYPES, count=None):
+    def values(self, pos, end, role, allowed=_DTYPES, count=None, expected=_NUMERIC_EXPECTED):
         """Check a numeric sub-element; return ``(next element, its values as an array)``."""
-        mtype, nbytes, start, stop = self.element(pos, end, role, allowed, _NUMERIC_EXPECTED)
+        mtype, nbytes, start, stop = self.element(pos, end, role, allowed, expected)
         dtype = np.dtype(self.order + _DTYPES[mtype])
         if nbytes % dtype.itemsize:
             self.fail(pos, f"{role} of {nbytes} bytes", f"a multiple of {dtype.itemsize} bytes")
@@ -244,7 +244,7 @@ class _Walker:
             p = self.matrix(p, end, depth + 1)
         elif mclass in _NUMERIC_CLASSES or 1 <= mclass <= 5 or mclass == _FUNCTION:
             at = p
-            p, dims = self.values(p, end, "dimensions", {_INT32, _UINT32})
+            p, dims = self.values(p, end, "dimensions", {_INT32, _UINT32}, expected="miINT32")
             if not 2 <= dims.size <= 32 or dims.min() < 0 or dims.max() >= 2**31:
                 self.fail(at, f"dimensions {dims.tolist()}", "2 to 32 sizes, each >= 0")
             p, name = self.text(p, end, "array name")
@@ -295,8 +295,9 @@ class _Walker:
             self.fail(p, f"a sparse array of {dims.size} dimensions", "2 dimensions")
         rows, cols = int(dims[0]), int(dims[1])
         at = p
-        p, ir = self.values(p, end, "row indices", _INTEGERS)
-        p, jc = self.values(p, end, "column starts", _INTEGERS, count=cols + 1)
+        integers = "an integer data type (miINT32)"
+        p, ir = self.values(p, end, "row indices", _INTEGERS, expected=integers)
+        p, jc = self.values(p, end, "column starts", _INTEGERS, cols + 1, integers)
         nnz = int(jc[-1])
         if jc[0] != 0 or np.any(np.diff(jc.astype(np.int64)) < 0) or nnz > ir.size:
             self.fail(at, "column starts out of order", f"0 rising to at most {ir.size}")
@@ -320,7 +321,7 @@ class _Walker:
 
     def _fields(self, p: int, end: int, depth: int, count: int) -> int:
         at = p
-        p, length = self.values(p, end, "field name length", {_INT32, _UINT32}, count=1)
+        p, length = self.values(p, end, "field name length", {_INT32, _UINT32}, 1, "miINT32")
         width = int(length[0])
         if not 1 <= width < 2**31:
             self.fail(at, f"field name length {width}", "a positive length")
