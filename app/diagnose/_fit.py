@@ -86,7 +86,7 @@ def fit(
     start: Mapping[str, float],
     free: Sequence[str],
     masks: Mapping[str, np.ndarray],
-    max_nfev: int = 60,
+    max_nfev: int = 80,
 ) -> Fit:
     """Refit `free` parameters from `start` to the masked evidence.
 
@@ -136,7 +136,7 @@ def fit(
         bounds=(t.lo, t.hi),
         method="trf",
         max_nfev=max_nfev,
-        tr_solver="lsmr",
+        tr_solver="exact" if len(free) <= 4 else "lsmr",
         x_scale="jac",
     )
     values = dict(base)

@@ -34,7 +34,7 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import ModuleType
 
 import numpy as np
@@ -47,10 +47,10 @@ from .attribute import Attribution, attribute
 from .evidence import MODEL_FUNCTIONS, Evidence, evaluate, gather, normalised_residuals
 from .locate import Mismatch, bands, locate
 from .noise import NoiseLevel
+from .report import explain
 
 __all__ = [
     "BIC_MARGIN",
-    "CV_MARGIN",
     "GLOVE_FREE",
     "HAND_FREE",
     "Candidate",
@@ -65,8 +65,10 @@ HAND_FREE = ("m1", "m2", "m_ts", "k1", "c1", "k2", "c2", "kr3", "cr3")
 GLOVE_FREE = ("k4", "c4")
 #: A candidate must lower the BIC by more than this ("very strong" evidence, Kass & Raftery).
 BIC_MARGIN = 10.0
-#: A candidate must lower the held-out chi-square by more than this.
-CV_MARGIN = 10.0
+#: Frequencies per quantity (log-spaced) in the candidate fits.
+FIT_POINTS = 120
+#: Trust-region steps from each screened start before the best two are polished.
+START_STEPS = 25
 #: Trust-region steps of each cross-validation refit.
 CV_STEPS = 8
 
@@ -273,19 +275,32 @@ def _calibrate_base(model: Model, evidence: Evidence, band_hz, params) -> dict:
     return g.values
 
 
-def _screen(model: Model, module: ModuleType, evidence: Evidence, start: dict, masks, n_best=2):
-    """Return the best `n_best` points of the extension's grid (base parameters at `start`)."""
+def _screen(model: Model, module: ModuleType, evidence: Evidence, start: dict, masks):
+    """Return diverse starting points from the extension's grid (base parameters at `start`).
+
+    The whole grid is evaluated in one vectorised call; for each value of the first grid
+    parameter (the effect's size: a mass, a stiffness, a delay) the best point is returned, so
+    that the starts span the effect's size instead of crowding next to the null.
+    """
     names = list(module.grid)
     points = np.array(list(itertools.product(*(module.grid[n] for n in names))), dtype=float)
     params = dict(start)
     for i, n in enumerate(names):
         params[n] = points[:, i : i + 1]
-    r = residual_vector(model, evidence, params, masks)
-    order = np.argsort(np.sum(r**2, axis=-1))[:n_best]
-    return [dict(start, **{n: float(points[j, i]) for i, n in enumerate(names)}) for j in order]
+    cost = np.sum(residual_vector(model, evidence, params, masks) ** 2, axis=-1)
+    starts = []
+    for value in module.grid[names[0]]:
+        rows = np.flatnonzero(points[:, 0] == value)
+        j = rows[np.argmin(cost[rows])]
+        starts.append(dict(start, **{n: float(points[j, i]) for i, n in enumerate(names)}))
+    return starts
 
 
 def _implausible(module: ModuleType, model: Model, f: Fit, evidence: Evidence) -> str:
+    for name, (lo, hi) in getattr(module, "plausible", {}).items():
+        if not lo <= f.values[name] <= hi:
+            unit = module.PARAMETERS[name].unit
+            return f"{name} = {f.values[name]:.4g} {unit} is outside the plausible {lo:g}-{hi:g}"
     for name in module.PARAMETERS:
         if name in f.at_bound:
             lo, hi = module.PARAMETERS[name].bounds
@@ -385,41 +400,64 @@ def diagnose(
     )
 
 
-def _test_candidates(model, evidence, base_params, mismatches, modules, report):
-    from .report import explain
+def _fit_candidate(ext: Model, module: ModuleType, evidence, start, free, masks) -> Fit:
+    """Fit one extension from each screened start (a few steps), then polish the best."""
+    trials = [
+        fit(ext, evidence, t, free, masks, max_nfev=START_STEPS)
+        for t in _screen(ext, module, evidence, start, masks)
+    ]
+    best = min(trials, key=lambda f: f.chi2)
+    return fit(ext, evidence, best.values, free, masks)
 
-    everything = {q: np.ones(s.freq_hz.size, bool) for q, s in evidence.spectra.items()}
-    folds = _folds(evidence)
+
+def _fitting_masks(evidence: Evidence) -> dict:
+    """Return masks keeping at most `FIT_POINTS` frequencies per quantity, log-spaced."""
+    masks = {}
+    for q, s in evidence.spectra.items():
+        m = np.zeros(s.freq_hz.size, bool)
+        if s.freq_hz.size <= FIT_POINTS:
+            m[:] = True
+        else:
+            x = np.log(s.freq_hz)
+            targets = np.linspace(x[0], x[-1], FIT_POINTS)
+            m[np.unique(np.abs(x[:, None] - targets[None, :]).argmin(axis=0))] = True
+        masks[q] = m
+    return masks
+
+
+def _test_candidates(model, evidence, base_params, mismatches, modules, report):
+    everything = _fitting_masks(evidence)
+    folds = [{q: f[q] & everything[q] for q in f} for f in _folds(evidence)]
     free = HAND_FREE + GLOVE_FREE
     n = sum(2 * int(m.sum()) for m in everything.values())
     report(0.1, "refitting the base model to all measurements (nested null)")
     null_fit = fit(model, evidence, base_params, free, everything)
-    null_cv = _cross_validate(model, evidence, null_fit.values, free, folds)
+    null_cv: float | None = None
     out = []
     for i, module in enumerate(modules):
         report(0.15 + 0.8 * i / len(modules), f"testing {module.name}")
         ext = module.apply(model)
-        start = dict(null_fit.values, **module.null)
         ext_free = free + tuple(module.PARAMETERS)
-        best: Fit | None = None
-        for trial in _screen(ext, module, evidence, start, everything):
-            f = fit(ext, evidence, trial, ext_free, everything)
-            if best is None or f.chi2 < best.chi2:
-                best = f
-        cv = _cross_validate(ext, evidence, best.values, ext_free, folds)
+        best = _fit_candidate(
+            ext, module, evidence, dict(null_fit.values, **module.null), ext_free, everything
+        )
         k = len(module.PARAMETERS)
-        gain = null_cv - cv
         d_chi2 = best.chi2 - null_fit.chi2
         d_bic, d_aic = d_chi2 + k * np.log(n), d_chi2 + 2 * k
         reason = _implausible(module, ext, best, evidence)
         if not reason and d_bic >= -BIC_MARGIN:
             reason = f"the information criterion does not support it (delta BIC {d_bic:.1f})"
-        if not reason and gain <= CV_MARGIN:
-            reason = f"it does not improve the held-out bands (held-out gain {gain:.1f})"
         pred = evaluate(ext, evidence, best.values)
         remaining = locate(evidence, normalised_residuals(evidence, pred))
         explained = tuple(m for m in mismatches if not any(m.overlaps(r) for r in remaining))
-        cand = Candidate(
+        if not reason and not explained:
+            reason = "it removes none of the located mismatches"
+        gain = np.nan
+        if not reason:  # held-out bands, for the candidates still standing (two refits each)
+            if null_cv is None:
+                null_cv = _cross_validate(model, evidence, null_fit.values, free, folds)
+            gain = null_cv - _cross_validate(ext, evidence, best.values, ext_free, folds)
+        candidate = Candidate(
             effect=module.name,
             title=module.title,
             applies_to=module.applies_to,
@@ -438,13 +476,6 @@ def _test_candidates(model, evidence, base_params, mismatches, modules, report):
             remaining=remaining,
             spectra=_spectra(ext, evidence, best.values, ext.name),
         )
-        out.append(cand)
-    out.sort(key=lambda c: (not c.accepted, -c.cv_gain))
-    from dataclasses import replace
-
-    return [replace(c, explanation=explain(c, mismatches, modules_by_name(c.effect))) for c in out]
-
-
-def modules_by_name(effect: str) -> ModuleType:
-    """Return the extension module of `effect`."""
-    return extensions.get(effect)
+        out.append(replace(candidate, explanation=explain(candidate, mismatches, module)))
+    out.sort(key=lambda c: (not c.accepted, c.delta_bic))
+    return out

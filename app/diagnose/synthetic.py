@@ -104,10 +104,10 @@ def base_parameters(rng: np.random.Generator) -> dict:
 
 def _two_segment_arm(model: Model, rng):
     t = {
-        "m_forearm": rng.uniform(0.2, 0.8),
-        "k_wrist": 10 ** rng.uniform(3.3, 4.5),
+        "m_forearm": rng.uniform(0.4, 1.2),
+        "k_wrist": 10 ** rng.uniform(4.0, 5.0),
         "c_wrist": rng.uniform(10.0, 50.0),
-        "m_upper": rng.uniform(0.5, 1.5),
+        "m_upper": rng.uniform(0.8, 2.0),
         "k_elbow": 10 ** rng.uniform(3.0, 4.0),
         "c_elbow": rng.uniform(20.0, 80.0),
         "k_shoulder": 10 ** rng.uniform(2.5, 3.5),

@@ -23,6 +23,9 @@ Every module in this package (not starting with ``_``) is a candidate. It define
 ``apply(model) -> Model``
     The base model extended by the effect (`app.physics.Model.extend`).
 
+Optionally ``plausible = {name: (low, high)}``: the physically plausible range of a fitted
+value, narrower than the fitting bounds; a fit outside it is rejected as implausible.
+
 Adding an effect means adding a file here, nothing else.
 """
 

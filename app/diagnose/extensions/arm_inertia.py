@@ -44,6 +44,10 @@ PARAMETERS = ParameterTable(
 
 null = {"m_arm": 0.0, "k_arm": 2.0e4, "c_arm": 50.0}
 
+#: Physically plausible fitted values: an arm segment weighs at least 0.1 kg (the palm alone
+#: weighs about 0.28 kg); a lighter "arm" would be some other resonance.
+plausible = {"m_arm": (0.1, 5.0)}
+
 grid = {
     "m_arm": (0.05, 0.2, 0.6, 1.5),
     "k_arm": (1e3, 4e3, 1.5e4, 6e4, 2.5e5),

@@ -50,7 +50,7 @@ PARAMETERS = ParameterTable(
 null = {"k_frac": 0.0, "beta_frac": 0.3}
 
 grid = {
-    "k_frac": (-500.0, -150.0, 150.0, 500.0, 1500.0, 5000.0),
+    "k_frac": (-300.0, 300.0, 1000.0, 4000.0),
     "beta_frac": (0.05, 0.2, 0.4, 0.6, 0.8),
 }
 

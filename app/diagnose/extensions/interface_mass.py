@@ -39,7 +39,7 @@ PARAMETERS = ParameterTable(
 
 null = {"m_i": 0.0}
 
-grid = {"m_i": (0.005, 0.01, 0.02, 0.04, 0.08)}
+grid = {"m_i": (0.005, 0.015, 0.04)}
 
 
 def apply(model: Model) -> Model:

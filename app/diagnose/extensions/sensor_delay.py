@@ -54,7 +54,7 @@ PARAMETERS = ParameterTable(
 
 null = {tau: 0.0 for tau in CHANNELS.values()}
 
-grid = {tau: (-5e-4, -1e-4, 0.0, 1e-4, 5e-4) for tau in CHANNELS.values()}
+grid = {tau: (-3e-4, 0.0, 3e-4) for tau in CHANNELS.values()}
 
 
 def apply(model: Model) -> Model:

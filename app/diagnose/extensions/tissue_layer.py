@@ -39,7 +39,7 @@ physics = (
 PARAMETERS = ParameterTable(
     [
         Parameter(
-            "m_layer", "kg", 0.0, (0.0, 0.2), "mass between the tissue layers", "mass", False
+            "m_layer", "kg", 0.0, (0.0, 0.05), "mass between the tissue layers", "mass", False
         ),
         Parameter(
             "q_layer",
@@ -56,8 +56,12 @@ PARAMETERS = ParameterTable(
 
 null = {"m_layer": 0.0, "q_layer": 0.5, "eta_layer": 1.0}
 
+#: Physically plausible fitted values: a tissue layer of at least 2 g (the contact tissue
+#: m_ts is about 6 g), damping within a factor 20 of the contact tissue's.
+plausible = {"m_layer": (0.002, 0.05), "eta_layer": (0.05, 20.0)}
+
 grid = {
-    "m_layer": (0.003, 0.01, 0.03, 0.08),
+    "m_layer": (0.003, 0.008, 0.02, 0.04),
     "q_layer": (0.15, 0.5, 0.85),
     "eta_layer": (0.2, 1.0, 5.0),
 }

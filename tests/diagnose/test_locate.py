@@ -1,0 +1,132 @@
+"""Noise estimation, mismatch location and attribution on synthetic cases with known answers."""
+
+import numpy as np
+import pytest
+
+from app.diagnose import attribute, estimate_noise, locate, noise_level
+from app.diagnose.evidence import evaluate, gather, normalised_residuals
+from app.diagnose.locate import bands
+from app.diagnose.synthetic import make_dataset
+from app.physics import Spectrum, apparent_mass, paper_model
+
+MODEL = paper_model()
+F = np.arange(10.0, 400.5, 1.0)
+
+
+def noisy(values, quantity, sigma_mag, sigma_deg, seed, std=False):
+    rng = np.random.default_rng(seed)
+    factor = np.exp(
+        sigma_mag * rng.standard_normal(values.size)
+        + 1j * np.deg2rad(sigma_deg) * rng.standard_normal(values.size)
+    )
+    s = np.abs(values) * np.hypot(sigma_mag, np.deg2rad(sigma_deg)) if std else None
+    return Spectrum(F, values * factor, quantity, std=s)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_noise_estimate_recovers_known_levels(seed):
+    s = noisy(apparent_mass(MODEL, F), "apparent_mass", 0.03, 2.0, seed)
+    sm, sp = estimate_noise(s)
+    assert sm == pytest.approx(0.03, rel=0.2)
+    assert np.rad2deg(sp) == pytest.approx(2.0, rel=0.2)
+
+
+def test_noise_from_std_column():
+    s = noisy(apparent_mass(MODEL, F), "apparent_mass", 0.03, 0.0, 1, std=True)
+    level = noise_level(s)
+    assert level.source == "std"
+    np.testing.assert_allclose(
+        level.magnitude,
+        0.03 / np.sqrt(2) * np.abs(s.std) / s.std * np.abs(apparent_mass(MODEL, F)) / s.magnitude,
+        rtol=1e-12,
+    )
+
+
+def test_too_few_points_to_estimate_noise_is_refused():
+    s = Spectrum(F[:5], apparent_mass(MODEL, F[:5]), "apparent_mass")
+    with pytest.raises(ValueError, match="too few to estimate the noise"):
+        estimate_noise(s)
+
+
+def test_bands_cover_every_frequency_once():
+    idx = np.concatenate(bands(F))
+    np.testing.assert_array_equal(idx, np.arange(F.size))
+    assert min(b.size for b in bands(F)) >= 4
+
+
+def _residuals(data, model_values):
+    ev = gather(data)
+    return ev, normalised_residuals(ev, model_values)
+
+
+def _data(am_values, ks_values=None):
+    from app.physics import dynamic_stiffness
+
+    ks = dynamic_stiffness(MODEL, F) if ks_values is None else ks_values
+    return {
+        "apparent_mass": noisy(am_values, "apparent_mass", 0.03, 2.0, 11),
+        "dynamic_stiffness": noisy(ks, "dynamic_stiffness", 0.03, 2.0, 12),
+    }
+
+
+def test_model_within_noise_has_no_mismatch():
+    hits = 0
+    for seed in range(20):
+        ds = make_dataset("none", seed)
+        ev = gather(ds.data)
+        clean = {q: s.values for q, s in ds.clean.items()}
+        hits += bool(locate(ev, normalised_residuals(ev, clean)))
+    assert hits <= 1  # false discovery rate 0.1 % per test set
+
+
+def test_known_band_error_is_located_with_kind_size_and_band():
+    am = apparent_mass(MODEL, F)
+    bump = np.where((F >= 60) & (F <= 120), 1.15, 1.0)  # measured 15 % above the model
+    data = _data(am * bump)
+    ev, res = _residuals(
+        data, {"apparent_mass": am, "dynamic_stiffness": data["dynamic_stiffness"].values}
+    )
+    found = [m for m in locate(ev, res) if m.quantity == "apparent_mass"]
+    assert len(found) == 1
+    m = found[0]
+    assert m.kind == "magnitude_under"  # the model is below the measurement
+    assert 50 <= m.f_low_hz <= 65 and 110 <= m.f_high_hz <= 135  # 1/6-octave resolution
+    assert m.size == pytest.approx(1 - 1 / 1.15, abs=0.04)
+    assert m.significance > 10
+
+
+def test_phase_error_is_located_as_phase():
+    am = apparent_mass(MODEL, F)
+    data = _data(am * np.exp(-2j * np.pi * F * 2e-4))  # 0.2 ms delay: 14 deg at 200 Hz
+    ev, res = _residuals(
+        data, {"apparent_mass": am, "dynamic_stiffness": data["dynamic_stiffness"].values}
+    )
+    kinds = {m.kind for m in locate(ev, res) if m.quantity == "apparent_mass"}
+    assert kinds == {"phase"}
+
+
+@pytest.mark.parametrize(
+    ("effect", "verdict"),
+    [
+        ("none", "none"),
+        ("arm_inertia", "hand"),
+        ("glove_viscoelasticity", "glove"),
+        ("interface_mass", "coupling"),
+    ],
+)
+def test_attribution_of_transmissibility_error(effect, verdict):
+    # the base model at the truth's base parameters: any TR error is the concealed effect's
+    seed = {"arm_inertia": 3, "glove_viscoelasticity": 1}.get(effect, 0)
+    ds = make_dataset(effect, seed, with_std=True)
+    ev = gather(ds.data)
+    p = MODEL.resolve(ds.params)
+    res = normalised_residuals(ev, evaluate(MODEL, ev, p))
+    tr_mismatch = any(m.quantity == "transmissibility" for m in locate(ev, res))
+    assert tr_mismatch == (effect != "none")
+    assert attribute(ev, MODEL, p, tr_mismatch).verdict == verdict
+
+
+def test_no_transmissibility_no_attribution():
+    ds = make_dataset("none", 0, transmissibility_data=False)
+    ev = gather(ds.data)
+    assert attribute(ev, MODEL, MODEL.resolve(ds.params), False) is None
