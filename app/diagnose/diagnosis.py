@@ -39,6 +39,7 @@ from types import ModuleType
 
 import numpy as np
 
+from app.calibrate import calibrate_glove, calibrate_hand
 from app.physics import Model, Spectrum, paper_model
 
 from . import extensions
@@ -59,12 +60,15 @@ __all__ = [
     "rms_relative_error",
 ]
 
-#: Hand parameters calibrated to the apparent mass.
+#: Hand parameters calibrated to the apparent mass (the masses too: a body-mass estimate of
+#: m1 and m2 is only a start).
 HAND_FREE = ("m1", "m2", "m_ts", "k1", "c1", "k2", "c2", "kr3", "cr3")
 #: Glove parameters calibrated to the dynamic stiffness.
 GLOVE_FREE = ("k4", "c4")
 #: A candidate must lower the BIC by more than this ("very strong" evidence, Kass & Raftery).
 BIC_MARGIN = 10.0
+#: Multi-start count of the base calibration (`app.calibrate`).
+CALIBRATION_STARTS = 8
 #: Frequencies per quantity (log-spaced) in the candidate fits.
 FIT_POINTS = 120
 #: Trust-region steps from each screened start before the best two are polished.
@@ -258,21 +262,30 @@ def _chi2(model: Model, evidence: Evidence, params: dict, masks: dict) -> float:
 
 
 def _calibrate_base(model: Model, evidence: Evidence, band_hz, params) -> dict:
-    """Fit the hand to the apparent mass and the glove to the stiffness (paper procedure)."""
-    masks = _band_masks(evidence, band_hz)
-    start = model.resolve(params)
-    hand = _sub(evidence, ("apparent_mass",))
-    best: Fit | None = None
-    for scale in (1.0, 0.5, 2.0):
-        trial = dict(start, k1=start["k1"] * scale, kr3=start["kr3"] * scale)
-        f = fit(model, hand, trial, HAND_FREE, {"apparent_mass": masks["apparent_mass"]})
-        if best is None or f.chi2 < best.chi2:
-            best = f
-    glove = _sub(evidence, ("dynamic_stiffness",))
-    g = fit(
-        model, glove, best.values, GLOVE_FREE, {"dynamic_stiffness": masks["dynamic_stiffness"]}
+    """Calibrate the base as the paper does, with `app.calibrate`: hand to the apparent mass,
+    then glove to the dynamic stiffness, each within `band_hz`."""
+    _band_masks(evidence, band_hz)  # refuse a band without data, naming the quantity
+    hand = calibrate_hand(
+        model,
+        evidence.spectra["apparent_mass"],
+        free=HAND_FREE,
+        params=model.resolve(params),
+        band_hz=band_hz,
+        starts=CALIBRATION_STARTS,
+        spread=0.5,
+        profile="none",
     )
-    return g.values
+    glove = calibrate_glove(
+        model,
+        evidence.spectra["dynamic_stiffness"],
+        free=GLOVE_FREE,
+        params=hand.values,
+        band_hz=band_hz,
+        starts=CALIBRATION_STARTS,
+        agree=2,
+        profile="none",
+    )
+    return dict(glove.values)
 
 
 def _screen(model: Model, module: ModuleType, evidence: Evidence, start: dict, masks):
@@ -431,7 +444,11 @@ def _test_candidates(model, evidence, base_params, mismatches, modules, report):
     free = HAND_FREE + GLOVE_FREE
     n = sum(2 * int(m.sum()) for m in everything.values())
     report(0.1, "refitting the base model to all measurements (nested null)")
-    null_fit = fit(model, evidence, base_params, free, everything)
+    # from the calibrated base and, in case that sits in a poor basin, from the defaults
+    null_fit = min(
+        (fit(model, evidence, start, free, everything) for start in (base_params, {})),
+        key=lambda f: f.chi2,
+    )
     null_cv: float | None = None
     out = []
     for i, module in enumerate(modules):
