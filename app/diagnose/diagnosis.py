@@ -39,6 +39,8 @@ from types import ModuleType
 
 import numpy as np
 
+from app.calibrate import GLOVE_FREE as CAL_GLOVE_FREE
+from app.calibrate import HAND_FREE as CAL_HAND_FREE
 from app.calibrate import calibrate_glove, calibrate_hand
 from app.physics import Model, Spectrum, paper_model
 
@@ -60,11 +62,12 @@ __all__ = [
     "rms_relative_error",
 ]
 
-#: Hand parameters calibrated to the apparent mass (the masses too: a body-mass estimate of
-#: m1 and m2 is only a start).
-HAND_FREE = ("m1", "m2", "m_ts", "k1", "c1", "k2", "c2", "kr3", "cr3")
+#: Hand parameters calibrated to the apparent mass (`app.calibrate.HAND_FREE`: palm and finger
+#: masses come from the body mass, as in the paper; freeing them lets the fingers pose as an
+#: arm and hides the very effects the diagnosis looks for).
+HAND_FREE = CAL_HAND_FREE
 #: Glove parameters calibrated to the dynamic stiffness.
-GLOVE_FREE = ("k4", "c4")
+GLOVE_FREE = CAL_GLOVE_FREE
 #: A candidate must lower the BIC by more than this ("very strong" evidence, Kass & Raftery).
 BIC_MARGIN = 10.0
 #: Multi-start count of the base calibration (`app.calibrate`).
@@ -363,7 +366,8 @@ def diagnose(
     band_hz : (float, float)
         Calibration band of the base model [Hz] (the paper's 20-200 Hz).
     params : mapping, optional
-        Starting (and fixed, for parameters that are not calibrated) base parameter values.
+        Starting values of the calibrated parameters and values of the fixed ones (``Mt`` [kg],
+        the body mass, sets the palm and finger masses ``m1``, ``m2`` by the paper's rule).
     effects : sequence of str, optional
         Candidate effect ids to test; default every extension.
 
@@ -450,6 +454,11 @@ def _test_candidates(model, evidence, base_params, mismatches, modules, report):
         key=lambda f: f.chi2,
     )
     null_cv: float | None = None
+    # mismatches the refitted base still has: the ones a candidate must explain
+    null_remaining = locate(
+        evidence, normalised_residuals(evidence, evaluate(model, evidence, null_fit.values))
+    )
+    unexplained = tuple(m for m in mismatches if any(m.overlaps(r) for r in null_remaining))
     out = []
     for i, module in enumerate(modules):
         report(0.15 + 0.8 * i / len(modules), f"testing {module.name}")
@@ -466,7 +475,7 @@ def _test_candidates(model, evidence, base_params, mismatches, modules, report):
             reason = f"the information criterion does not support it (delta BIC {d_bic:.1f})"
         pred = evaluate(ext, evidence, best.values)
         remaining = locate(evidence, normalised_residuals(evidence, pred))
-        explained = tuple(m for m in mismatches if not any(m.overlaps(r) for r in remaining))
+        explained = tuple(m for m in unexplained if not any(m.overlaps(r) for r in remaining))
         if not reason and not explained:
             reason = "it removes none of the located mismatches"
         gain = np.nan

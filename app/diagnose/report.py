@@ -44,13 +44,15 @@ def explain(candidate, mismatches: tuple[Mismatch, ...], module: ModuleType) -> 
         for name in module.PARAMETERS
     )
     head = "The base model " + shown + more + ". "
+    held_out = "falls" if candidate.cv_gain > 0 else "rises"
     if candidate.accepted:
         body = (
             f"Adding {module.physics} ({module.title.lower()}; it changes the "
             f"{module.measurement}) explains "
-            f"{'these bands' if candidate.explained else 'part of it'}: the held-out "
-            f"chi-square falls by {candidate.cv_gain:.0f} and the BIC by "
-            f"{-candidate.delta_bic:.0f}. Fitted: {params}."
+            f"{'these bands' if candidate.explained else 'part of it'}: the BIC falls by "
+            f"{-candidate.delta_bic:.0f} for {len(candidate.parameters)} added parameters and the "
+            f"chi-square of held-out bands {held_out} by {abs(candidate.cv_gain):.0f}. "
+            f"Fitted: {params}."
         )
     else:
         body = f"{module.title} was tested and rejected: {candidate.reason}. Fitted: {params}."

@@ -91,15 +91,16 @@ class SyntheticDataset:
 
 
 def base_parameters(rng: np.random.Generator) -> dict:
-    """Return paper-model parameters scattered around Table 2 (identifiable ones +-30 %)."""
+    """Return paper-model parameters scattered around Table 2 (identifiable ones +-30 %).
+
+    The palm and finger masses stay at Table 2 (the paper derives them from the body mass).
+    """
     scale = {"k1": 0.3, "c1": 0.3, "kr3": 0.3, "cr3": 0.3, "m_ts": 0.3, "k4": 0.3, "c4": 0.3}
     p = {
         name: paper_model().params[name].default * rng.uniform(1 - s, 1 + s)
         for name, s in scale.items()
     }
-    p["m1"] = 0.28 * rng.uniform(0.85, 1.15)
-    p["m2"] = 0.09 * rng.uniform(0.85, 1.15)
-    return p
+    return p  # m1, m2 at Table 2: known from the body mass, as in the paper
 
 
 def _two_segment_arm(model: Model, rng):

@@ -57,13 +57,13 @@ PARAMETERS = ParameterTable(
 null = {"m_layer": 0.0, "q_layer": 0.5, "eta_layer": 1.0}
 
 #: Physically plausible fitted values: a tissue layer of at least 2 g (the contact tissue
-#: m_ts is about 6 g), damping within a factor 20 of the contact tissue's.
-plausible = {"m_layer": (0.002, 0.05), "eta_layer": (0.05, 20.0)}
+#: m_ts is about 6 g) and at most 50 g.
+plausible = {"m_layer": (0.002, 0.05)}
 
 grid = {
     "m_layer": (0.003, 0.008, 0.02, 0.04),
     "q_layer": (0.15, 0.5, 0.85),
-    "eta_layer": (0.2, 1.0, 5.0),
+    "eta_layer": (0.05, 0.3, 1.0, 5.0, 20.0),
 }
 
 
