@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
         (effects[i % len(effects)], args.seed + i // len(effects)) for i in range(args.datasets)
     ]
     jobs += [("none", args.seed + i) for i in range(args.base_datasets)]
-    rows, seconds, base_seconds = [], [], []
+    rows, seconds, cpu_seconds, base_seconds = [], [], [], []
     errors: dict[str, list[tuple[float, float]]] = {}
     model = paper_model()
     for n, (effect, seed) in enumerate(jobs, 1):
@@ -70,9 +70,10 @@ def run(args: argparse.Namespace) -> int:
         t = time.perf_counter()
         _calibrate_base(model, gather(ds.data), (20.0, 200.0), None)
         base_seconds.append(time.perf_counter() - t)
-        t = time.perf_counter()
+        t, cpu = time.perf_counter(), time.process_time()
         result = diagnose(ds.data)
         seconds.append(time.perf_counter() - t)
+        cpu_seconds.append(time.process_time() - cpu)
         rows.append((effect, result.top))
         if effect != "none":
             for q, (before, after) in result.improvement.items():
@@ -112,5 +113,9 @@ def run(args: argparse.Namespace) -> int:
         f"time per diagnosis (three spectra): median {np.median(s):.2f} s, max {s.max():.2f} s "
         f"(target < {SECONDS_TARGET:.0f} s: {verdict}); baseline, base calibration alone: "
         f"median {np.median(base_seconds):.3f} s"
+    )
+    print(
+        f"CPU time per diagnosis (this process; the wall time includes waiting for a shared "
+        f"CPU): median {np.median(cpu_seconds):.2f} s, max {np.max(cpu_seconds):.2f} s"
     )
     return 0

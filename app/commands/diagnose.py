@@ -9,6 +9,9 @@ from pathlib import Path
 
 from app.diagnose import diagnose, format_report
 from app.io import read_spectrum
+from app.physics import paper_model
+
+from ._common import add_parameter_options, parameter_help, parse_parameters
 
 __all__ = ["ProgressBar", "register", "run"]
 
@@ -36,8 +39,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Calibrate the paper's model to a measured apparent mass and glove dynamic "
         "stiffness, locate where it misses the data (and a measured transmissibility), attribute "
         "the error to hand, glove or coupling, test every candidate physics extension and report "
-        "the ones the data support, with the improved fit.",
+        "the ones the data support, with the improved fit. Parameters set with --set/--params "
+        "start the calibration (the masses m1, m2, or the body mass Mt, stay fixed).",
+        epilog=parameter_help(paper_model()),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    add_parameter_options(parser)
     parser.add_argument(
         "--apparent-mass",
         type=Path,
@@ -83,7 +90,8 @@ def run(args: argparse.Namespace) -> int:
     }
     if args.transmissibility is not None:
         data["transmissibility"] = read_spectrum(args.transmissibility, "transmissibility")
-    result = diagnose(data, progress=ProgressBar(), band_hz=(lo, hi))
+    params = parse_parameters(args)
+    result = diagnose(data, progress=ProgressBar(), band_hz=(lo, hi), params=params)
     if args.json:
         json.dump(result.to_dict(), sys.stdout, indent=2)
         sys.stdout.write("\n")

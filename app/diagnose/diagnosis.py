@@ -9,21 +9,25 @@ Procedure (`diagnose`):
 3. **Attribute** a transmissibility error to hand, glove or coupling (`app.diagnose.attribute`).
 4. **Explain.** When there is a mismatch, every extension in `app.diagnose.extensions` is fitted
    as a nested extension of the calibrated base (warm start from the base values with the
-   extension at its null; the extension's own parameters started from the best point of a
+   extension at its null; the extension's own parameters started from diverse points of a
    coarse grid screened in one vectorised call), jointly to all supplied quantities over their
-   whole range, with the base parameters free too. The nested null is the base refitted the
-   same way. Scores, on evidence the base calibration did not use:
+   whole range (at most `FIT_POINTS` log-spaced frequencies each), with the base parameters free
+   too, so that a candidate is judged by everything it explains in every measurement together.
+   The nested null is the base refitted the same way. A candidate is *accepted* when
 
-   - **held-out bands**: two-fold cross-validation over interleaved 1/6-octave bands of every
-     quantity (fit on one half, score the squared normalised residuals of the other half): the
-     reduction ``cv_gain`` of the held-out chi-square relative to the nested null;
-   - **information criteria** on the full fit: ``delta_bic`` and ``delta_aic`` against the
-     nested null (``chi2 + k ln n`` and ``chi2 + 2 k``), penalising the added parameters.
+   - the information criterion supports it: ``delta_bic = delta chi2 + k ln n`` against the
+     nested null is below ``-BIC_MARGIN`` (``k`` added parameters, ``n`` residuals);
+   - its fit is plausible: no added mass, delay or shape parameter pinned at a bound away from
+     its null value, fitted values inside the extension's ``plausible`` ranges, and a physical
+     glove (positive storage and loss stiffness over the band).
 
-   A candidate is *accepted* when ``delta_bic < -BIC_MARGIN`` and ``cv_gain > CV_MARGIN`` and
-   its fit is plausible: no added parameter pinned at a bound away from its null value, and a
-   physical glove (positive storage and loss stiffness over the band). Accepted candidates are
-   ranked by ``cv_gain`` (most held-out evidence explained first).
+   Accepted candidates are ranked by ``delta_bic``. The mismatches of the calibrated base that
+   the refitted base still has and that disappear with a candidate are the ones it explains
+   (named in its explanation). For each, two-fold cross-validation over
+   interleaved 1/6-octave bands (each fold refined from the full fit, `CV_STEPS` steps) gives
+   the change of the held-out chi-square against the nested null, reported as evidence
+   (``held_out_chi2_reduction``); it is not a gate, because an effect confined to one band is
+   necessarily poorly predicted when that band is held out.
 5. **Report and improve**: the ranked ``left_out``, the top candidate's spectra and the RMS
    relative complex error of each quantity before (calibrated base) and after (base plus the top
    effect).
@@ -317,8 +321,10 @@ def _implausible(module: ModuleType, model: Model, f: Fit, evidence: Evidence) -
         if not lo <= f.values[name] <= hi:
             unit = module.PARAMETERS[name].unit
             return f"{name} = {f.values[name]:.4g} {unit} is outside the plausible {lo:g}-{hi:g}"
-    for name in module.PARAMETERS:
-        if name in f.at_bound:
+    for name, parameter in module.PARAMETERS.items():
+        # a stiffness or damping may run to a bound (a rigid or undamped limit is physical);
+        # a mass, delay or shape parameter pinned at a bound means the form does not fit
+        if name in f.at_bound and parameter.kind not in ("stiffness", "damping"):
             lo, hi = module.PARAMETERS[name].bounds
             at = lo if abs(f.values[name] - lo) <= abs(f.values[name] - hi) else hi
             if at != module.null[name]:
@@ -449,8 +455,9 @@ def _test_candidates(model, evidence, base_params, mismatches, modules, report):
     n = sum(2 * int(m.sum()) for m in everything.values())
     report(0.1, "refitting the base model to all measurements (nested null)")
     # from the calibrated base and, in case that sits in a poor basin, from the defaults
+    defaults = dict(base_params, **{name: model.params[name].default for name in free})
     null_fit = min(
-        (fit(model, evidence, start, free, everything) for start in (base_params, {})),
+        (fit(model, evidence, start, free, everything) for start in (base_params, defaults)),
         key=lambda f: f.chi2,
     )
     null_cv: float | None = None
@@ -476,8 +483,6 @@ def _test_candidates(model, evidence, base_params, mismatches, modules, report):
         pred = evaluate(ext, evidence, best.values)
         remaining = locate(evidence, normalised_residuals(evidence, pred))
         explained = tuple(m for m in unexplained if not any(m.overlaps(r) for r in remaining))
-        if not reason and not explained:
-            reason = "it removes none of the located mismatches"
         gain = np.nan
         if not reason:  # held-out bands, for the candidates still standing (two refits each)
             if null_cv is None:
