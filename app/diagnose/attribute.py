@@ -40,7 +40,7 @@ class Attribution:
     verdict : str
         ``hand``, ``glove``, ``coupling`` or ``none``.
     excess : dict
-        Mean squared normalised residual minus 1 (0 = within noise) of the transmissibility
+        Mean squared normalised residual minus 1 (0 or less = within noise) of the transmissibility
         predicted by ``model`` (modelled hand and glove), ``measured_hand``,
         ``measured_glove`` and ``impedance`` (both measured).
     f_low_hz, f_high_hz : float
@@ -106,11 +106,11 @@ def attribute(
     excess = {}
     for key, pred in predictions.items():
         r2 = np.abs(np.log(pred / tr_meas)) ** 2 / variance
-        excess[key] = max(float(np.mean(r2)) - 1, 0.0)
+        excess[key] = float(np.mean(r2)) - 1
     e = excess["model"]
-    if not mismatched or e == 0:
+    if not mismatched:
         verdict = "none"
-    elif excess["impedance"] > 0.5 * e:
+    elif e > 0 and excess["impedance"] > 0.5 * e:
         verdict = "coupling"
     elif excess["measured_hand"] <= excess["measured_glove"]:
         verdict = "hand"

@@ -308,6 +308,7 @@ def _screen(model: Model, module: ModuleType, evidence: Evidence, start: dict, m
     for i, n in enumerate(names):
         params[n] = points[:, i : i + 1]
     cost = np.sum(residual_vector(model, evidence, params, masks) ** 2, axis=-1)
+    cost = np.broadcast_to(cost, points.shape[:1])  # a scalar if the data do not see the grid
     starts = []
     for value in module.grid[names[0]]:
         rows = np.flatnonzero(points[:, 0] == value)
