@@ -114,8 +114,11 @@ def run(args: argparse.Namespace) -> int:
         f"(target < {SECONDS_TARGET:.0f} s: {verdict}); baseline, base calibration alone: "
         f"median {np.median(base_seconds):.3f} s"
     )
+    c = np.asarray(cpu_seconds)
+    verdict = "PASS" if c.max() < SECONDS_TARGET else "FAIL"
     print(
-        f"CPU time per diagnosis (this process; the wall time includes waiting for a shared "
-        f"CPU): median {np.median(cpu_seconds):.2f} s, max {np.max(cpu_seconds):.2f} s"
+        f"CPU time per diagnosis (this process; on a shared machine the wall time also counts "
+        f"waiting for a core): median {np.median(c):.2f} s, max {c.max():.2f} s "
+        f"(target < {SECONDS_TARGET:.0f} s: {verdict})"
     )
     return 0

@@ -15,6 +15,14 @@ _LABEL = {
 }
 
 
+#: Quantities each part of the model changes directly.
+_CHANGES = {
+    "hand": ("apparent_mass",),
+    "glove": ("dynamic_stiffness",),
+    "coupling": ("transmissibility", "apparent_mass", "dynamic_stiffness"),
+}
+
+
 def describe_mismatch(m: Mismatch) -> str:
     """Return one mismatch in words (``overestimates the apparent mass by 31 % at 34-200 Hz``)."""
     band = f"{m.f_low_hz:.4g}-{m.f_high_hz:.4g} Hz"
@@ -35,7 +43,8 @@ def explain(candidate, mismatches: tuple[Mismatch, ...], module: ModuleType) -> 
     It names the physics (from the extension), the measurements and bands it explains, the
     fitted parameters with their 95 % intervals and the before/after error of each quantity.
     """
-    explained = candidate.explained or mismatches[:1]
+    own = [m for m in mismatches if m.quantity in _CHANGES[module.applies_to]]
+    explained = candidate.explained or own[:1] or mismatches[:1]
     shown = "; ".join(describe_mismatch(m) for m in explained[:3])
     more = f" and {len(explained) - 3} more bands" if len(explained) > 3 else ""
     params = ", ".join(
