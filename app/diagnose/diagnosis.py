@@ -233,24 +233,17 @@ def _spectra(model: Model, evidence: Evidence, params: dict, name: str) -> dict:
     }
 
 
-def _sub(evidence: Evidence, quantities: Sequence[str]) -> Evidence:
-    return Evidence(
-        {q: evidence.spectra[q] for q in quantities}, {q: evidence.noise[q] for q in quantities}
-    )
-
-
-def _band_masks(evidence: Evidence, band_hz) -> dict:
+def _check_band(evidence: Evidence, band_hz) -> None:
+    """Refuse a calibration band with fewer than 4 frequencies of a quantity, naming it."""
     lo, hi = band_hz
-    masks = {}
-    for q, s in evidence.spectra.items():
+    for q in ("apparent_mass", "dynamic_stiffness"):
+        s = evidence.spectra[q]
         m = (s.freq_hz >= lo) & (s.freq_hz <= hi)
         if m.sum() < 4:
             raise ValueError(
                 f"{q}: fewer than 4 frequencies in the calibration band {lo:g}-{hi:g} Hz "
                 f"(data cover {s.freq_hz[0]:g}-{s.freq_hz[-1]:g} Hz)"
             )
-        masks[q] = m
-    return masks
 
 
 def _folds(evidence: Evidence) -> list[dict]:
@@ -271,7 +264,7 @@ def _chi2(model: Model, evidence: Evidence, params: dict, masks: dict) -> float:
 def _calibrate_base(model: Model, evidence: Evidence, band_hz, params) -> dict:
     """Calibrate the base as the paper does, with `app.calibrate`: hand to the apparent mass,
     then glove to the dynamic stiffness, each within `band_hz`."""
-    _band_masks(evidence, band_hz)  # refuse a band without data, naming the quantity
+    _check_band(evidence, band_hz)
     hand = calibrate_hand(
         model,
         evidence.spectra["apparent_mass"],
