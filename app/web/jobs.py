@@ -12,11 +12,15 @@ from app.store import JobRecord, Store
 
 from .convert import jsonable
 
-__all__ = ["JobRunner", "ProgressCallback"]
+__all__ = ["JobRunner", "ProgressCallback", "QueueFull"]
 
 ProgressCallback = Callable[..., None]
 _LOG = logging.getLogger("glovelab.jobs")
 _WRITE_EVERY_S = 0.2
+
+
+class QueueFull(RuntimeError):
+    """Too many jobs are waiting; the client should retry later."""
 
 
 class _ShutDown(Exception):
@@ -35,10 +39,13 @@ class JobRunner:
         Where jobs and their progress are kept.
     workers : int
         Jobs run at once; the rest wait queued.
+    max_pending : int
+        Jobs accepted (running or queued) at most; more raise `QueueFull`.
     """
 
-    def __init__(self, store: Store, workers: int):
+    def __init__(self, store: Store, workers: int, max_pending: int = 16):
         self._store = store
+        self._max_pending = max_pending
         self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="glovelab-job")
         self._stop = Event()
         self._futures: dict[str, Future] = {}
@@ -48,8 +55,13 @@ class JobRunner:
         """Store a queued job and schedule it; return the job."""
         if self._stop.is_set():
             raise RuntimeError("the server is shutting down")
-        job = self._store.create_job(kind, request)
         with self._lock:
+            if len(self._futures) >= self._max_pending:
+                raise QueueFull(
+                    f"{len(self._futures)} jobs are running or queued (GLOVELAB_MAX_PENDING_JOBS); "
+                    "retry later"
+                )
+            job = self._store.create_job(kind, request)
             self._futures[job.id] = self._pool.submit(self._run, job.id, fn)
         return job
 

@@ -63,7 +63,7 @@ async def _lifespan(app: FastAPI):
     prepare(store, settings, recover=os.environ.get(PREPARED_ENV) is None)
     app.state.store = store
     app.state.spectra = SpectrumCache()
-    app.state.jobs = JobRunner(store, settings.job_workers)
+    app.state.jobs = JobRunner(store, settings.job_workers, settings.max_pending_jobs)
     try:
         yield
     finally:

@@ -32,6 +32,9 @@ class Settings(BaseSettings):
     max_points: int = Field(100_000, gt=1, description="longest array accepted")
     workers: int = Field(1, ge=1, description="uvicorn worker processes (glovelab serve)")
     job_workers: int = Field(2, ge=1, description="diagnosis jobs run at once per worker")
+    max_pending_jobs: int = Field(
+        16, ge=1, description="jobs running or queued per worker; more answer 429"
+    )
     shutdown_grace_s: float = Field(
         30.0, ge=0, description="on shutdown, wait this long for running jobs [s]"
     )

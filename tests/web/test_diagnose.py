@@ -4,7 +4,7 @@ import time
 
 import numpy as np
 import pytest
-from webtools import model_spectrum, upload_json
+from webtools import make_settings, model_spectrum, open_client, upload_json
 
 
 def poll(client, job_id, timeout_s=300.0):
@@ -78,3 +78,20 @@ def test_diagnosis_refusals(client, datasets, parameters, status, needle):
     r = client.post("/api/diagnose", json=body)
     assert r.status_code == status
     assert needle in str(r.json()["detail"])
+
+
+def test_too_many_jobs_answer_429(tmp_path):
+    settings = make_settings(tmp_path, max_pending_jobs=1, shutdown_grace_s=0)
+    f = np.linspace(5, 300, 60)
+    with open_client(settings) as client:
+        ids = {q: upload_json(client, model_spectrum(q, f))["id"]
+               for q in ("apparent_mass", "dynamic_stiffness")}  # fmt: skip
+        first = client.post("/api/diagnose", json={"datasets": ids})
+        second = client.post("/api/diagnose", json={"datasets": ids})
+        assert first.status_code == 202
+        assert second.status_code == 429 and second.headers["retry-after"] == "10"
+        assert "GLOVELAB_MAX_PENDING_JOBS" in second.json()["detail"]
+        job_id = first.json()["job_id"]
+    with open_client(settings) as client:  # shut down with no grace: finished or failed, never lost
+        job = client.get(f"/api/jobs/{job_id}").json()
+        assert job["status"] in ("done", "failed")

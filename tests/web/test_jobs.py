@@ -7,7 +7,7 @@ import pytest
 from webtools import open_client
 
 from app.store import Store
-from app.web.jobs import JobRunner
+from app.web.jobs import JobRunner, QueueFull
 
 
 def wait_for(store, job_id, status, timeout=10.0):
@@ -81,6 +81,17 @@ def test_shutdown_fails_running_and_queued_jobs(store):
     assert store.get_job(queued.id).status == "failed"
     with pytest.raises(RuntimeError, match="shutting down"):
         runner.submit("test", {}, slow)
+
+
+def test_the_queue_is_bounded(store):
+    runner = JobRunner(store, workers=1, max_pending=2)
+    release = threading.Event()
+    runner.submit("test", {}, lambda progress: release.wait(5) and {})
+    runner.submit("test", {}, lambda progress: {})
+    with pytest.raises(QueueFull, match="2 jobs are running or queued"):
+        runner.submit("test", {}, lambda progress: {})
+    release.set()
+    runner.shutdown(5.0)
 
 
 def test_shutdown_lets_a_short_job_finish(store):

@@ -11,6 +11,7 @@ from app.store import JobRecord
 
 from ..convert import complex_dict
 from ..deps import StoreDep, load_spectrum
+from ..jobs import QueueFull
 from ..schemas import DiagnoseRequest, ErrorResponse, Job, JobCreated
 
 __all__ = ["result_dict", "router"]
@@ -57,6 +58,7 @@ def _job_out(job: JobRecord) -> dict:
     response_model=JobCreated,
     responses={
         404: {"model": ErrorResponse, "description": "No such dataset"},
+        429: {"model": ErrorResponse, "description": "Too many jobs running or queued"},
     },
 )
 def start_diagnosis(body: DiagnoseRequest, request: Request) -> dict:
@@ -72,8 +74,10 @@ def start_diagnosis(body: DiagnoseRequest, request: Request) -> dict:
         with np.errstate(all="ignore"):
             return result_dict(diagnose(data, progress=progress, params=params))
 
-    runner = request.app.state.jobs
-    record = runner.submit("diagnose", body.model_dump(mode="json"), job)
+    try:
+        record = request.app.state.jobs.submit("diagnose", body.model_dump(mode="json"), job)
+    except QueueFull as exc:
+        raise HTTPException(429, str(exc), headers={"Retry-After": "10"}) from None
     return {"job_id": record.id}
 
 
