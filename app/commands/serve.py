@@ -61,6 +61,8 @@ def run(args: argparse.Namespace) -> int:
     import logging.config
 
     import uvicorn
+    from sqlalchemy import make_url
+    from sqlalchemy.exc import SQLAlchemyError
 
     from app.store import Store
     from app.web.main import PREPARED_ENV, prepare
@@ -74,9 +76,13 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--port {args.port} is not a TCP port")
     log_config = logging_config(args.log_level or settings.log_level)
     logging.config.dictConfig(log_config)
-    store = Store(settings.resolved_database_url())
+    url = settings.resolved_database_url()
+    store = Store(url)
     try:
         prepare(store, settings)
+    except (RuntimeError, SQLAlchemyError) as exc:
+        shown = make_url(url).render_as_string(hide_password=True)
+        raise OSError(f"database {shown}: {exc.__class__.__name__}: {exc}") from None
     finally:
         store.close()
     os.environ[PREPARED_ENV] = "1"

@@ -104,6 +104,22 @@ def test_serve_refuses_bad_options(capsys):
     assert main(["serve", "--port", "70000"]) == 2
 
 
+def test_serve_names_an_unreachable_database(monkeypatch, capsys):
+    from app.cli import main
+    from app.web.settings import get_settings
+
+    url = "postgresql+psycopg://lab:hunter2@127.0.0.1:1/glovelab"
+    monkeypatch.setenv("GLOVELAB_DATABASE_URL", url)
+    get_settings.cache_clear()
+    try:
+        assert main(["serve"]) == 2
+    finally:
+        get_settings.cache_clear()
+    err = capsys.readouterr().err
+    assert "glovelab serve: error: database postgresql+psycopg://lab:***@127.0.0.1:1" in err
+    assert "hunter2" not in err and "Traceback" not in err
+
+
 def test_bench_api_runs_a_small_burst(tmp_path):
     env = {k: v for k, v in os.environ.items() if not k.startswith("GLOVELAB_")}
     env["PYTHONPATH"] = str(ROOT)
