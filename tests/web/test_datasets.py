@@ -31,8 +31,16 @@ def test_csv_upload_is_stored_with_its_arrays(client):
 
 
 def test_original_bytes_are_kept(client):
-    summary = post_file(client, CSV).json()
-    assert client.app.state.store.original(summary["id"]) == ("am.csv", CSV)
+    summary = post_file(client, CSV, filename="Palm S3 (kg).csv").json()
+    r = client.get(f"/api/datasets/{summary['id']}/original")
+    assert r.status_code == 200 and r.content == CSV
+    assert r.headers["content-disposition"] == (
+        "attachment; filename*=UTF-8''Palm%20S3%20%28kg%29.csv"
+    )
+    posted = upload_json(client, model_spectrum("apparent_mass", [10.0, 20.0]))
+    raw = client.get(f"/api/datasets/{posted['id']}/original").json()
+    assert raw["frequency_hz"] == [10.0, 20.0]
+    assert client.get("/api/datasets/missing/original").status_code == 404
 
 
 def test_json_upload_polar_equals_cartesian(client):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from typing import Annotated
+from urllib.parse import quote
 
 from fastapi import APIRouter, HTTPException, Query, Request, Response
 from fastapi.concurrency import run_in_threadpool
@@ -249,6 +250,28 @@ def get_dataset(dataset_id: str, store: StoreDep) -> dict:
         "std": None if s.std is None else s.std.tolist(),
         "coherence": None if s.coherence is None else s.coherence.tolist(),
     }
+
+
+@router.get(
+    "/api/datasets/{dataset_id}/original",
+    response_class=Response,
+    responses={
+        200: {"description": "The bytes as uploaded", "content": {"application/octet-stream": {}}},
+        404: {"model": ErrorResponse, "description": "No such dataset"},
+    },
+)
+def get_original(dataset_id: str, store: StoreDep) -> Response:
+    """Return the dataset's file exactly as it was uploaded (JSON uploads: the request body)."""
+    found = store.original(dataset_id)
+    if found is None:
+        raise HTTPException(404, f"no dataset with id {dataset_id!r}")
+    filename, content = found
+    name = quote(filename or f"{dataset_id}.json")
+    return Response(
+        content,
+        media_type="application/octet-stream",
+        headers={"Content-Disposition": f"attachment; filename*=UTF-8''{name}"},
+    )
 
 
 @router.delete(
