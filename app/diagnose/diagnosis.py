@@ -9,21 +9,25 @@ Procedure (`diagnose`):
 3. **Attribute** a transmissibility error to hand, glove or coupling (`app.diagnose.attribute`).
 4. **Explain.** When there is a mismatch, every extension in `app.diagnose.extensions` is fitted
    as a nested extension of the calibrated base (warm start from the base values with the
-   extension at its null; the extension's own parameters started from the best point of a
+   extension at its null; the extension's own parameters started from diverse points of a
    coarse grid screened in one vectorised call), jointly to all supplied quantities over their
-   whole range, with the base parameters free too. The nested null is the base refitted the
-   same way. Scores, on evidence the base calibration did not use:
+   whole range (at most `FIT_POINTS` log-spaced frequencies each), with the base parameters free
+   too, so that a candidate is judged by everything it explains in every measurement together.
+   The nested null is the base refitted the same way. A candidate is *accepted* when
 
-   - **held-out bands**: two-fold cross-validation over interleaved 1/6-octave bands of every
-     quantity (fit on one half, score the squared normalised residuals of the other half): the
-     reduction ``cv_gain`` of the held-out chi-square relative to the nested null;
-   - **information criteria** on the full fit: ``delta_bic`` and ``delta_aic`` against the
-     nested null (``chi2 + k ln n`` and ``chi2 + 2 k``), penalising the added parameters.
+   - the information criterion supports it: ``delta_bic = delta chi2 + k ln n`` against the
+     nested null is below ``-BIC_MARGIN`` (``k`` added parameters, ``n`` residuals);
+   - its fit is plausible: no added mass, delay or shape parameter pinned at a bound away from
+     its null value, fitted values inside the extension's ``plausible`` ranges, and a physical
+     glove (positive storage and loss stiffness over the band).
 
-   A candidate is *accepted* when ``delta_bic < -BIC_MARGIN`` and ``cv_gain > CV_MARGIN`` and
-   its fit is plausible: no added parameter pinned at a bound away from its null value, and a
-   physical glove (positive storage and loss stiffness over the band). Accepted candidates are
-   ranked by ``cv_gain`` (most held-out evidence explained first).
+   Accepted candidates are ranked by ``delta_bic``. The mismatches of the calibrated base that
+   the refitted base still has and that disappear with a candidate are the ones it explains
+   (named in its explanation). For each, two-fold cross-validation over
+   interleaved 1/6-octave bands (each fold refined from the full fit, `CV_STEPS` steps) gives
+   the change of the held-out chi-square against the nested null, reported as evidence
+   (``held_out_chi2_reduction``); it is not a gate, because an effect confined to one band is
+   necessarily poorly predicted when that band is held out.
 5. **Report and improve**: the ranked ``left_out``, the top candidate's spectra and the RMS
    relative complex error of each quantity before (calibrated base) and after (base plus the top
    effect).
@@ -34,11 +38,14 @@ from __future__ import annotations
 import itertools
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import ModuleType
 
 import numpy as np
 
+from app.calibrate import GLOVE_FREE as CAL_GLOVE_FREE
+from app.calibrate import HAND_FREE as CAL_HAND_FREE
+from app.calibrate import calibrate_glove, calibrate_hand
 from app.physics import Model, Spectrum, paper_model
 
 from . import extensions
@@ -47,10 +54,10 @@ from .attribute import Attribution, attribute
 from .evidence import MODEL_FUNCTIONS, Evidence, evaluate, gather, normalised_residuals
 from .locate import Mismatch, bands, locate
 from .noise import NoiseLevel
+from .report import explain
 
 __all__ = [
     "BIC_MARGIN",
-    "CV_MARGIN",
     "GLOVE_FREE",
     "HAND_FREE",
     "Candidate",
@@ -59,14 +66,20 @@ __all__ = [
     "rms_relative_error",
 ]
 
-#: Hand parameters calibrated to the apparent mass.
-HAND_FREE = ("m1", "m2", "m_ts", "k1", "c1", "k2", "c2", "kr3", "cr3")
+#: Hand parameters calibrated to the apparent mass (`app.calibrate.HAND_FREE`: palm and finger
+#: masses come from the body mass, as in the paper; freeing them lets the fingers pose as an
+#: arm and hides the very effects the diagnosis looks for).
+HAND_FREE = CAL_HAND_FREE
 #: Glove parameters calibrated to the dynamic stiffness.
-GLOVE_FREE = ("k4", "c4")
+GLOVE_FREE = CAL_GLOVE_FREE
 #: A candidate must lower the BIC by more than this ("very strong" evidence, Kass & Raftery).
 BIC_MARGIN = 10.0
-#: A candidate must lower the held-out chi-square by more than this.
-CV_MARGIN = 10.0
+#: Multi-start count of the base calibration (`app.calibrate`).
+CALIBRATION_STARTS = 8
+#: Frequencies per quantity (log-spaced) in the candidate fits.
+FIT_POINTS = 120
+#: Trust-region steps from each screened start before the best two are polished.
+START_STEPS = 25
 #: Trust-region steps of each cross-validation refit.
 CV_STEPS = 8
 
@@ -256,38 +269,62 @@ def _chi2(model: Model, evidence: Evidence, params: dict, masks: dict) -> float:
 
 
 def _calibrate_base(model: Model, evidence: Evidence, band_hz, params) -> dict:
-    """Fit the hand to the apparent mass and the glove to the stiffness (paper procedure)."""
-    masks = _band_masks(evidence, band_hz)
-    start = model.resolve(params)
-    hand = _sub(evidence, ("apparent_mass",))
-    best: Fit | None = None
-    for scale in (1.0, 0.5, 2.0):
-        trial = dict(start, k1=start["k1"] * scale, kr3=start["kr3"] * scale)
-        f = fit(model, hand, trial, HAND_FREE, {"apparent_mass": masks["apparent_mass"]})
-        if best is None or f.chi2 < best.chi2:
-            best = f
-    glove = _sub(evidence, ("dynamic_stiffness",))
-    g = fit(
-        model, glove, best.values, GLOVE_FREE, {"dynamic_stiffness": masks["dynamic_stiffness"]}
+    """Calibrate the base as the paper does, with `app.calibrate`: hand to the apparent mass,
+    then glove to the dynamic stiffness, each within `band_hz`."""
+    _band_masks(evidence, band_hz)  # refuse a band without data, naming the quantity
+    hand = calibrate_hand(
+        model,
+        evidence.spectra["apparent_mass"],
+        free=HAND_FREE,
+        params=model.resolve(params),
+        band_hz=band_hz,
+        starts=CALIBRATION_STARTS,
+        spread=0.5,
+        profile="none",
     )
-    return g.values
+    glove = calibrate_glove(
+        model,
+        evidence.spectra["dynamic_stiffness"],
+        free=GLOVE_FREE,
+        params=hand.values,
+        band_hz=band_hz,
+        starts=CALIBRATION_STARTS,
+        agree=2,
+        profile="none",
+    )
+    return dict(glove.values)
 
 
-def _screen(model: Model, module: ModuleType, evidence: Evidence, start: dict, masks, n_best=2):
-    """Return the best `n_best` points of the extension's grid (base parameters at `start`)."""
+def _screen(model: Model, module: ModuleType, evidence: Evidence, start: dict, masks):
+    """Return diverse starting points from the extension's grid (base parameters at `start`).
+
+    The whole grid is evaluated in one vectorised call; for each value of the first grid
+    parameter (the effect's size: a mass, a stiffness, a delay) the best point is returned, so
+    that the starts span the effect's size instead of crowding next to the null.
+    """
     names = list(module.grid)
     points = np.array(list(itertools.product(*(module.grid[n] for n in names))), dtype=float)
     params = dict(start)
     for i, n in enumerate(names):
         params[n] = points[:, i : i + 1]
-    r = residual_vector(model, evidence, params, masks)
-    order = np.argsort(np.sum(r**2, axis=-1))[:n_best]
-    return [dict(start, **{n: float(points[j, i]) for i, n in enumerate(names)}) for j in order]
+    cost = np.sum(residual_vector(model, evidence, params, masks) ** 2, axis=-1)
+    starts = []
+    for value in module.grid[names[0]]:
+        rows = np.flatnonzero(points[:, 0] == value)
+        j = rows[np.argmin(cost[rows])]
+        starts.append(dict(start, **{n: float(points[j, i]) for i, n in enumerate(names)}))
+    return starts
 
 
 def _implausible(module: ModuleType, model: Model, f: Fit, evidence: Evidence) -> str:
-    for name in module.PARAMETERS:
-        if name in f.at_bound:
+    for name, (lo, hi) in getattr(module, "plausible", {}).items():
+        if not lo <= f.values[name] <= hi:
+            unit = module.PARAMETERS[name].unit
+            return f"{name} = {f.values[name]:.4g} {unit} is outside the plausible {lo:g}-{hi:g}"
+    for name, parameter in module.PARAMETERS.items():
+        # a stiffness or damping may run to a bound (a rigid or undamped limit is physical);
+        # a mass, delay or shape parameter pinned at a bound means the form does not fit
+        if name in f.at_bound and parameter.kind not in ("stiffness", "damping"):
             lo, hi = module.PARAMETERS[name].bounds
             at = lo if abs(f.values[name] - lo) <= abs(f.values[name] - hi) else hi
             if at != module.null[name]:
@@ -335,7 +372,8 @@ def diagnose(
     band_hz : (float, float)
         Calibration band of the base model [Hz] (the paper's 20-200 Hz).
     params : mapping, optional
-        Starting (and fixed, for parameters that are not calibrated) base parameter values.
+        Starting values of the calibrated parameters and values of the fixed ones (``Mt`` [kg],
+        the body mass, sets the palm and finger masses ``m1``, ``m2`` by the paper's rule).
     effects : sequence of str, optional
         Candidate effect ids to test; default every extension.
 
@@ -385,41 +423,72 @@ def diagnose(
     )
 
 
-def _test_candidates(model, evidence, base_params, mismatches, modules, report):
-    from .report import explain
+def _fit_candidate(ext: Model, module: ModuleType, evidence, start, free, masks) -> Fit:
+    """Fit one extension from each screened start (a few steps), then polish the best."""
+    trials = [
+        fit(ext, evidence, t, free, masks, max_nfev=START_STEPS)
+        for t in _screen(ext, module, evidence, start, masks)
+    ]
+    best = min(trials, key=lambda f: f.chi2)
+    return fit(ext, evidence, best.values, free, masks)
 
-    everything = {q: np.ones(s.freq_hz.size, bool) for q, s in evidence.spectra.items()}
-    folds = _folds(evidence)
+
+def _fitting_masks(evidence: Evidence) -> dict:
+    """Return masks keeping at most `FIT_POINTS` frequencies per quantity, log-spaced."""
+    masks = {}
+    for q, s in evidence.spectra.items():
+        m = np.zeros(s.freq_hz.size, bool)
+        if s.freq_hz.size <= FIT_POINTS:
+            m[:] = True
+        else:
+            x = np.log(s.freq_hz)
+            targets = np.linspace(x[0], x[-1], FIT_POINTS)
+            m[np.unique(np.abs(x[:, None] - targets[None, :]).argmin(axis=0))] = True
+        masks[q] = m
+    return masks
+
+
+def _test_candidates(model, evidence, base_params, mismatches, modules, report):
+    everything = _fitting_masks(evidence)
+    folds = [{q: f[q] & everything[q] for q in f} for f in _folds(evidence)]
     free = HAND_FREE + GLOVE_FREE
     n = sum(2 * int(m.sum()) for m in everything.values())
     report(0.1, "refitting the base model to all measurements (nested null)")
-    null_fit = fit(model, evidence, base_params, free, everything)
-    null_cv = _cross_validate(model, evidence, null_fit.values, free, folds)
+    # from the calibrated base and, in case that sits in a poor basin, from the defaults
+    defaults = dict(base_params, **{name: model.params[name].default for name in free})
+    null_fit = min(
+        (fit(model, evidence, start, free, everything) for start in (base_params, defaults)),
+        key=lambda f: f.chi2,
+    )
+    null_cv: float | None = None
+    # mismatches the refitted base still has: the ones a candidate must explain
+    null_remaining = locate(
+        evidence, normalised_residuals(evidence, evaluate(model, evidence, null_fit.values))
+    )
+    unexplained = tuple(m for m in mismatches if any(m.overlaps(r) for r in null_remaining))
     out = []
     for i, module in enumerate(modules):
         report(0.15 + 0.8 * i / len(modules), f"testing {module.name}")
         ext = module.apply(model)
-        start = dict(null_fit.values, **module.null)
         ext_free = free + tuple(module.PARAMETERS)
-        best: Fit | None = None
-        for trial in _screen(ext, module, evidence, start, everything):
-            f = fit(ext, evidence, trial, ext_free, everything)
-            if best is None or f.chi2 < best.chi2:
-                best = f
-        cv = _cross_validate(ext, evidence, best.values, ext_free, folds)
+        best = _fit_candidate(
+            ext, module, evidence, dict(null_fit.values, **module.null), ext_free, everything
+        )
         k = len(module.PARAMETERS)
-        gain = null_cv - cv
         d_chi2 = best.chi2 - null_fit.chi2
         d_bic, d_aic = d_chi2 + k * np.log(n), d_chi2 + 2 * k
         reason = _implausible(module, ext, best, evidence)
         if not reason and d_bic >= -BIC_MARGIN:
             reason = f"the information criterion does not support it (delta BIC {d_bic:.1f})"
-        if not reason and gain <= CV_MARGIN:
-            reason = f"it does not improve the held-out bands (held-out gain {gain:.1f})"
         pred = evaluate(ext, evidence, best.values)
         remaining = locate(evidence, normalised_residuals(evidence, pred))
-        explained = tuple(m for m in mismatches if not any(m.overlaps(r) for r in remaining))
-        cand = Candidate(
+        explained = tuple(m for m in unexplained if not any(m.overlaps(r) for r in remaining))
+        gain = np.nan
+        if not reason:  # held-out bands, for the candidates still standing (two refits each)
+            if null_cv is None:
+                null_cv = _cross_validate(model, evidence, null_fit.values, free, folds)
+            gain = null_cv - _cross_validate(ext, evidence, best.values, ext_free, folds)
+        candidate = Candidate(
             effect=module.name,
             title=module.title,
             applies_to=module.applies_to,
@@ -438,13 +507,6 @@ def _test_candidates(model, evidence, base_params, mismatches, modules, report):
             remaining=remaining,
             spectra=_spectra(ext, evidence, best.values, ext.name),
         )
-        out.append(cand)
-    out.sort(key=lambda c: (not c.accepted, -c.cv_gain))
-    from dataclasses import replace
-
-    return [replace(c, explanation=explain(c, mismatches, modules_by_name(c.effect))) for c in out]
-
-
-def modules_by_name(effect: str) -> ModuleType:
-    """Return the extension module of `effect`."""
-    return extensions.get(effect)
+        out.append(replace(candidate, explanation=explain(candidate, mismatches, module)))
+    out.sort(key=lambda c: (not c.accepted, c.delta_bic))
+    return out

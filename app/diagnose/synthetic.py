@@ -91,23 +91,24 @@ class SyntheticDataset:
 
 
 def base_parameters(rng: np.random.Generator) -> dict:
-    """Return paper-model parameters scattered around Table 2 (identifiable ones +-30 %)."""
+    """Return paper-model parameters scattered around Table 2 (identifiable ones +-30 %).
+
+    The palm and finger masses stay at Table 2 (the paper derives them from the body mass).
+    """
     scale = {"k1": 0.3, "c1": 0.3, "kr3": 0.3, "cr3": 0.3, "m_ts": 0.3, "k4": 0.3, "c4": 0.3}
     p = {
         name: paper_model().params[name].default * rng.uniform(1 - s, 1 + s)
         for name, s in scale.items()
     }
-    p["m1"] = 0.28 * rng.uniform(0.85, 1.15)
-    p["m2"] = 0.09 * rng.uniform(0.85, 1.15)
-    return p
+    return p  # m1, m2 at Table 2: known from the body mass, as in the paper
 
 
 def _two_segment_arm(model: Model, rng):
     t = {
-        "m_forearm": rng.uniform(0.2, 0.8),
-        "k_wrist": 10 ** rng.uniform(3.3, 4.5),
+        "m_forearm": rng.uniform(0.4, 1.2),
+        "k_wrist": 10 ** rng.uniform(4.0, 5.0),
         "c_wrist": rng.uniform(10.0, 50.0),
-        "m_upper": rng.uniform(0.5, 1.5),
+        "m_upper": rng.uniform(0.8, 2.0),
         "k_elbow": 10 ** rng.uniform(3.0, 4.0),
         "c_elbow": rng.uniform(20.0, 80.0),
         "k_shoulder": 10 ** rng.uniform(2.5, 3.5),
