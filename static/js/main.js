@@ -121,7 +121,8 @@ async function uploadFile(q, file) {
     datasetsChanged();
   } catch (error) {
     if (error instanceof ApiError) {
-      showDataError(q, `${file.name}: ${error.message}`);
+      const message = error.message.startsWith(file.name) ? error.message : `${file.name}: ${error.message}`;
+      showDataError(q, message);
       status(`${file.name} was refused; see the message under ${LABELS[q].title}.`, "error");
     } else reportError(error, "Upload");
   }
@@ -160,7 +161,7 @@ function wireDataPanel() {
     busy(button, true, "Loading demo…");
     try {
       const { datasets } = await api("POST", "/api/datasets/demo");
-      for (const [q, summary] of Object.entries(datasets)) state.summaries.set(summary.id, summary);
+      for (const summary of Object.values(datasets)) state.summaries.set(summary.id, summary);
       fillDatasetSelects();
       for (const [q, summary] of Object.entries(datasets)) {
         showDataError(q, "");
@@ -368,7 +369,8 @@ function renderIsoRow(prefix, rating) {
   if (!rating) {
     $(`${prefix}-trm`).textContent = "–";
     $(`${prefix}-trh`).textContent = "–";
-    verdict.textContent = prefix.endsWith("measured") ? "needs TR over 22.4–1413 Hz" : "–";
+    const measuredTr = prefix.endsWith("measured") && state.datasets.transmissibility;
+    verdict.textContent = measuredTr ? "needs TR over 22.4–1413 Hz" : "–";
     verdict.className = "";
     return;
   }
@@ -379,10 +381,26 @@ function renderIsoRow(prefix, rating) {
 }
 
 function renderIso(prediction) {
-  renderIsoRow("iso-model", prediction.iso10819);
-  renderIsoRow("iso-measured", prediction.iso10819_measured);
-  const rule = prediction.iso10819 && prediction.iso10819.rule;
-  $("iso-card").dataset.rule = rule || "";
+  const model = prediction.iso10819;
+  const measured = prediction.iso10819_measured;
+  renderIsoRow("iso-model", model);
+  renderIsoRow("iso-measured", measured);
+  $("iso-card").dataset.rule = (model && model.rule) || "";
+  $("iso-rule").textContent = model && model.rule ? `Averaging rule: ${model.rule}.` : "";
+  const body = $("iso-bands-body");
+  const rows = [];
+  const measuredBands = new Map(((measured && measured.bands) || []).map((b) => [b.label, b]));
+  for (const band of (model && model.bands) || []) {
+    const row = document.createElement("tr");
+    const m = measuredBands.get(band.label);
+    for (const text of [band.label, formatValue(band.tr, 3), m ? formatValue(m.tr, 3) : "–", formatValue(band.wh, 3)]) {
+      const td = document.createElement("td");
+      td.textContent = text;
+      row.append(td);
+    }
+    rows.push(row);
+  }
+  body.replaceChildren(...rows);
 }
 
 // ---------------------------------------------------------------- calibration

@@ -8,6 +8,7 @@ import statistics
 from pathlib import Path
 
 import httpx
+import numpy as np
 import pytest
 from e2e_helpers import open_app, require, screenshot
 
@@ -63,6 +64,33 @@ def shown_number(page, selector: str) -> float:
     match = re.search(r"[-+]?\d+(\.\d+)?(e[-+]?\d+)?", text)
     assert match, f"{selector} shows no number: {text!r}"
     return float(match.group())
+
+
+def fit_error(page, element_id: str, below: float | None = None) -> float:
+    """The fit error [1] an element shows, once computed (and, with `below`, once below it)."""
+    page.wait_for_function(
+        """([id, below]) => {
+          const value = document.getElementById(id).dataset.value;
+          return value !== undefined && (below === null || Number(value) < below * (1 - 1e-9));
+        }""",
+        arg=[element_id, below],
+    )
+    return float(page.locator(f"#{element_id}").get_attribute("data-value"))
+
+
+def reference_error(page, server: str, dataset_id: str) -> float:
+    """RMS relative complex error of the sliders' model, computed here with numpy."""
+    values = page.evaluate(
+        """() => Object.fromEntries([...document.querySelectorAll("input[type=range]")]
+             .filter((r) => !r.closest("fieldset").hidden)
+             .map((r) => [r.name, Number(document.getElementById(`value-${r.name}`).value)]))"""
+    )
+    data = httpx.get(f"{server}/api/datasets/{dataset_id}").json()
+    body = {"parameters": values, "frequency_hz": data["frequency_hz"]}
+    model = httpx.post(f"{server}/api/predict", json=body).json()["model"][data["quantity"]]
+    measured = np.array(data["real"]) + 1j * np.array(data["imag"])
+    predicted = np.array(model["real"]) + 1j * np.array(model["imag"])
+    return float(np.sqrt(np.mean(np.abs(predicted / measured - 1) ** 2)))
 
 
 def model_tr(page) -> list[float]:
@@ -172,30 +200,27 @@ def test_demo_data_hand_calibration_lowers_the_fit_error(page, server, spectrum_
     require(server, "POST", "/api/calibrate/hand")
     open_app(page, server)
     upload_files(page, spectrum_files)
-    page.wait_for_function("document.getElementById('hand-fit-error').dataset.value")
-    before = shown_number(page, "#hand-fit-error")
+    before = fit_error(page, "hand-fit-error")
+    shown_before = shown_number(page, "#hand-fit-error")
     k1_default = float(page.locator("#value-k1").input_value())
     page.click("#calibrate-hand")
     page.locator("#calibration-hand").wait_for(timeout=120_000)
-    page.wait_for_function(
-        "b => Number(document.getElementById('hand-fit-error').dataset.value) * 100 < b",
-        arg=before,
-    )
-    after = shown_number(page, "#hand-fit-error")
-    assert after < before
+    after = fit_error(page, "hand-fit-error", below=before)
+    assert after < 0.9 * before
+    assert shown_number(page, "#hand-fit-error") < shown_before
+    # the shown error is sqrt(mean(|model/measured - 1|^2)) at the measured frequencies
+    am_id = page.locator("#dataset-apparent_mass").input_value()
+    assert after == pytest.approx(reference_error(page, server, am_id), rel=1e-3)
     assert float(page.locator("#value-k1").input_value()) != pytest.approx(k1_default)
     assert page.locator("#calibration-hand table.fitted tbody tr").count() >= 1
     k1_fitted = float(page.locator("#value-k1").input_value())
     # the glove too, from the dynamic stiffness
-    page.wait_for_function("document.getElementById('glove-fit-error').dataset.value")
-    glove_before = shown_number(page, "#glove-fit-error")
+    glove_before = fit_error(page, "glove-fit-error")
+    shown_glove_before = shown_number(page, "#glove-fit-error")
     page.click("#calibrate-glove")
     page.locator("#calibration-glove").wait_for(timeout=120_000)
-    page.wait_for_function(
-        "b => Number(document.getElementById('glove-fit-error').dataset.value) * 100 < b",
-        arg=glove_before,
-    )
-    assert shown_number(page, "#glove-fit-error") < glove_before
+    assert fit_error(page, "glove-fit-error", below=glove_before) < 0.9 * glove_before
+    assert shown_number(page, "#glove-fit-error") < shown_glove_before
     screenshot(page, "04-calibrated")
     # reset to defaults, then back to the last calibration
     page.click("#reset-defaults")
@@ -282,6 +307,13 @@ def test_iso_card_matches_the_api(page, server, spectrum_files):
     assert verdict.startswith("pass") == reference["anti_vibration"]
     measured = page.locator("#iso-measured-verdict").inner_text()
     assert measured.startswith(("pass", "fail")), measured
+    # the band table: 25 to 1250 Hz, model values as the API gives them
+    page.click("#iso-bands summary")
+    cells = page.locator("#iso-bands-body tr td:first-child").all_inner_texts()
+    assert cells[0] == "25" and cells[-1] == "1250" and len(cells) == len(reference["bands"])
+    first = page.locator("#iso-bands-body tr").first.locator("td").all_inner_texts()
+    assert float(first[1]) == pytest.approx(reference["bands"][0]["tr"], rel=5e-3)
+    screenshot(page, "08-iso-bands")
 
 
 def test_project_saves_and_opens_from_the_url(page, server, spectrum_files):
@@ -294,6 +326,8 @@ def test_project_saves_and_opens_from_the_url(page, server, spectrum_files):
     page.click("#project-save")
     page.wait_for_url(re.compile(r"\?project="))
     url = page.url
+    project_id = url.split("project=")[1]
+    page.wait_for_selector(f"#project-list option[value='{project_id}']", state="attached")
     other = page.context.new_page()
     other.on("console", lambda m: m.type == "error" and page.watch.errors.append(m.text))
     other.goto(url)
@@ -324,8 +358,12 @@ def test_downloads_csv_json_png(page, server, spectrum_files):
     assert Path(info.value.path()).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_tablet_layout_screenshot(browser, server, spectrum_files):
-    context = browser.new_context(viewport={"width": 820, "height": 1180}, has_touch=True)
+@pytest.mark.parametrize(
+    ("name", "width", "height"),
+    [("laptop", 1280, 800), ("tablet-landscape", 1180, 820), ("tablet", 820, 1180)],
+)
+def test_layout_fits_laptop_and_tablet(browser, server, spectrum_files, name, width, height):
+    context = browser.new_context(viewport={"width": width, "height": height}, has_touch=True)
     page = context.new_page()
     errors = []
     page.on("console", lambda m: m.type == "error" and errors.append(m.text))
@@ -333,9 +371,41 @@ def test_tablet_layout_screenshot(browser, server, spectrum_files):
     try:
         open_app(page, server)
         upload_files(page, spectrum_files)
-        width = page.evaluate("document.documentElement.scrollWidth")
-        assert width <= 820, "no horizontal scrolling on a tablet"
-        screenshot(page, "06-tablet")
+        assert page.evaluate("document.documentElement.scrollWidth") <= width, "no sideways scroll"
+        plot_width = page.locator("#plot-transmissibility").bounding_box()["width"]
+        assert plot_width >= 380, f"the TR plot is only {plot_width} px wide"
+        screenshot(page, f"06-{name}")
         assert not errors
     finally:
         context.close()
+
+
+def test_drag_and_drop_upload_and_extension_sliders(page, server, spectrum_files):
+    open_app(page, server)
+    text = spectrum_files["apparent_mass"].read_text()
+    page.evaluate(
+        """([text, name]) => {
+          const transfer = new DataTransfer();
+          transfer.items.add(new File([text], name, { type: "text/csv" }));
+          const zone = document.getElementById("drop-apparent_mass");
+          zone.dispatchEvent(new DragEvent("dragover", { dataTransfer: transfer, bubbles: true }));
+          zone.dispatchEvent(new DragEvent("drop", { dataTransfer: transfer, bubbles: true }));
+        }""",
+        [text, "dropped_am.csv"],
+    )
+    page.wait_for_function("document.getElementById('dataset-apparent_mass').value !== ''")
+    assert "dropped_am" in page.locator("#dataset-apparent_mass option:checked").inner_text()
+    page.wait_for_function(
+        "(document.getElementById('plot-apparent_mass').data || [])"
+        ".some((t) => t.uid === 'measured-mag')"
+    )
+    # an extension's parameters get sliders (with name = parameter) once it is switched on
+    extensions = httpx.get(f"{server}/api/models").json()["extensions"]
+    assert extensions, "the API lists the physics extensions"
+    ext = extensions[0]
+    group = page.locator(f"#group-{ext['name']}")
+    assert group.is_hidden()
+    page.check(f"#ext-{ext['name']}")
+    assert group.is_visible()
+    for p in ext["parameters"]:
+        assert page.locator(f"#group-{ext['name']} input[type=range][name={p['name']}]").count()
