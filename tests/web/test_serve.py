@@ -96,36 +96,29 @@ def test_logs_shutdown_and_restart(tmp_path):
         stop(proc)
 
 
-def test_serve_refuses_bad_options(capsys):
-    from app.cli import main
+def glovelab(*args, **env) -> subprocess.CompletedProcess:
+    environ = {k: v for k, v in os.environ.items() if not k.startswith("GLOVELAB_")}
+    environ.update(PYTHONPATH=str(ROOT), **env)
+    cmd = [sys.executable, "-m", "app.cli", *args]
+    return subprocess.run(cmd, env=environ, capture_output=True, text=True, timeout=120)
 
-    assert main(["serve", "--workers", "0"]) == 2
-    assert "--workers 0 must be at least 1" in capsys.readouterr().err
-    assert main(["serve", "--port", "70000"]) == 2
+
+def test_serve_refuses_bad_options(tmp_path):
+    done = glovelab("serve", "--workers", "0", GLOVELAB_DATA_DIR=str(tmp_path))
+    assert done.returncode == 2 and "--workers 0 must be at least 1" in done.stderr
+    assert glovelab("serve", "--port", "70000", GLOVELAB_DATA_DIR=str(tmp_path)).returncode == 2
 
 
-def test_serve_names_an_unreachable_database(monkeypatch, capsys):
-    from app.cli import main
-    from app.web.settings import get_settings
-
+def test_serve_names_an_unreachable_database():
     url = "postgresql+psycopg://lab:hunter2@127.0.0.1:1/glovelab"
-    monkeypatch.setenv("GLOVELAB_DATABASE_URL", url)
-    get_settings.cache_clear()
-    try:
-        assert main(["serve"]) == 2
-    finally:
-        get_settings.cache_clear()
-    err = capsys.readouterr().err
-    assert "glovelab serve: error: database postgresql+psycopg://lab:***@127.0.0.1:1" in err
-    assert "hunter2" not in err and "Traceback" not in err
+    done = glovelab("serve", GLOVELAB_DATABASE_URL=url)
+    assert done.returncode == 2
+    assert "glovelab serve: error: database postgresql+psycopg://lab:***@127.0.0.1:1" in done.stderr
+    assert "hunter2" not in done.stderr and "Traceback" not in done.stderr
 
 
-def test_bench_api_runs_a_small_burst(tmp_path):
-    env = {k: v for k, v in os.environ.items() if not k.startswith("GLOVELAB_")}
-    env["PYTHONPATH"] = str(ROOT)
-    cmd = [sys.executable, "-m", "app.cli", "bench", "api", "--requests", "60",
-           "--concurrency", "4", "--workers", "1"]  # fmt: skip
-    done = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+def test_bench_api_runs_a_small_burst():
+    done = glovelab("bench", "api", "--requests", "60", "--concurrency", "4", "--workers", "1")
     assert done.returncode == 0, done.stderr
     burst = [x for x in done.stdout.splitlines() if x.startswith("POST /api/predict ")]
     assert len(burst) == 1 and "n=   60" in burst[0] and burst[0].endswith("errors 0")
