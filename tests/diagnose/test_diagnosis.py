@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from app.cli import main
-from app.commands._common import write_canonical_csv
 from app.diagnose import Diagnosis, diagnose, rms_relative_error
 from app.diagnose.synthetic import EFFECTS, make_dataset
+from app.io import write_spectrum_csv
 from app.physics import Spectrum
 
 KEYS = {"mismatches", "attribution", "left_out", "improvement"}
@@ -109,7 +109,7 @@ def _write(tmp_path, ds):
     paths = {}
     for q, s in ds.data.items():
         paths[q] = tmp_path / f"{q}.csv"
-        write_canonical_csv(s, paths[q])
+        write_spectrum_csv(s, paths[q])
     return paths
 
 
