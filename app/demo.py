@@ -76,8 +76,8 @@ SUBJECT_SPREAD = 0.10
 ARM_PARAMETERS = ParameterTable(
     [
         Parameter("m_fa", "kg", 0.7, (0.1, 5.0), "forearm mass (effective, vertical)", "mass"),
-        Parameter("k_pf", "N/m", 13500.0, (10.0, 1e7), "palm-forearm stiffness", "stiffness"),
-        Parameter("c_pf", "N*s/m", 50.0, (0.01, 1e4), "palm-forearm damping", "damping"),
+        Parameter("k_pf", "N/m", 6000.0, (10.0, 1e7), "palm-forearm stiffness", "stiffness"),
+        Parameter("c_pf", "N*s/m", 20.0, (0.01, 1e4), "palm-forearm damping", "damping"),
         Parameter("m_ua", "kg", 2.4, (0.1, 10.0), "upper-arm mass (effective)", "mass"),
         Parameter("k_fu", "N/m", 7000.0, (10.0, 1e7), "forearm-upper arm stiffness", "stiffness"),
         Parameter("c_fu", "N*s/m", 6.0, (0.01, 1e4), "forearm-upper arm damping", "damping"),
