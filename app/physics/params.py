@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 __all__ = ["Parameter", "ParameterTable", "check_freq_hz"]
+
+_NON_NEGATIVE = frozenset({"stiffness", "damping", "mass", "length", "time"})
 
 
 @dataclass(frozen=True)
@@ -43,11 +46,14 @@ class Parameter:
 
     def check(self, value) -> None:
         """Raise ValueError naming the parameter when `value` is not acceptable."""
-        v = np.asarray(value, dtype=float)
-        if not np.all(np.isfinite(v)):
+        if isinstance(value, (float, int)):  # fast path: resolve() runs on every evaluation
+            finite, negative = math.isfinite(value), value < 0
+        else:
+            v = np.asarray(value, dtype=float)
+            finite, negative = bool(np.all(np.isfinite(v))), bool(np.any(v < 0))
+        if not finite:
             raise ValueError(f"parameter {self.name} = {value!r} is not finite")
-        nonneg = self.kind in {"stiffness", "damping", "mass", "length", "time"}
-        if nonneg and np.any(v < 0):
+        if negative and self.kind in _NON_NEGATIVE:
             raise ValueError(
                 f"parameter {self.name} = {value!r} {self.unit} is negative; "
                 f"a {self.kind} must be >= 0"
