@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import json
 import os
+import shutil
 import socket
 import subprocess
 import sys
@@ -13,7 +15,7 @@ import time
 
 import numpy as np
 
-__all__ = ["add_arguments", "burst", "run"]
+__all__ = ["add_arguments", "burst", "run", "wrk_burst"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -67,6 +69,58 @@ def burst(url: str, n: int, concurrency: int, body: dict | None = None, method: 
     """Fire `n` requests with `concurrency` in flight; return latencies [ms], server [ms], errors,
     wall time [s]."""
     return asyncio.run(_burst(url, n, concurrency, body, method))
+
+
+_WRK_SCRIPT = """
+wrk.method = "POST"
+wrk.body = [[%(body)s]]
+wrk.headers["Content-Type"] = "application/json"
+done = function(summary, latency, requests)
+  local e = summary.errors
+  io.write(string.format("WRK %%d %%d %%f %%f %%d\\n", summary.requests, summary.duration,
+    latency:percentile(50), latency:percentile(99),
+    e.connect + e.read + e.write + e.timeout + e.status))
+end
+"""
+
+
+def wrk_burst(url: str, n: int, concurrency: int, body: dict) -> dict | None:
+    """Fire POST requests for about ``n / 500`` s (at least 2 s) with wrk, if installed.
+
+    wrk is a C load generator; its run is bounded by time, so the count it reports varies.
+
+    Returns ``{"n", "p50_ms", "p99_ms", "rate", "errors"}``, or None when ``wrk`` is not on PATH.
+    The Python client above spends more CPU per request than the server; on a 2-core machine
+    it competes with the server for the cores, so its tail measures itself as much as GloveLab.
+    """
+    exe = shutil.which("wrk")
+    if exe is None:
+        return None
+    seconds = max(2, round(n / 500))
+    with tempfile.NamedTemporaryFile("w", suffix=".lua", delete=False) as fh:
+        fh.write(_WRK_SCRIPT % {"body": json.dumps(body)})
+        script = fh.name
+    try:
+        t0 = time.perf_counter()
+        out = subprocess.run(
+            [exe, "-t1", f"-c{concurrency}", f"-d{seconds}s", "-s", script, url],
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=True,
+        ).stdout
+        wall = time.perf_counter() - t0
+    finally:
+        os.unlink(script)
+    line = next(x for x in out.splitlines() if x.startswith("WRK "))
+    requests, _, p50_us, p99_us, errors = line.split()[1:]
+    return {
+        "n": int(requests),
+        "p50_ms": float(p50_us) / 1e3,
+        "p99_ms": float(p99_us) / 1e3,
+        "rate": int(requests) / wall,
+        "errors": int(errors),
+    }
 
 
 def _report(label: str, lat, server, errors, wall) -> None:
@@ -141,9 +195,19 @@ def run(args: argparse.Namespace) -> int:
             if errors:
                 print(f"first errors: {errors[:3]}")
             server_alone = float(np.median(seq[1]))
-            ok = not errors and np.percentile(lat, 99) < 50.0 and server_alone <= 5.0
-            print(f"targets (0 errors, p99 < 50 ms under the burst, server time <= 5 ms one at a "
-                  f"time): {'met' if ok else 'NOT met'}")  # fmt: skip
+            p99, n_errors, client = float(np.percentile(lat, 99)), len(errors), "httpx"
+            lean = wrk_burst(f"{base}/api/predict", args.requests, args.concurrency, body)
+            if lean is None:
+                print("POST /api/predict (wrk)          skipped: wrk is not installed")
+            else:
+                label = "POST /api/predict (wrk)"
+                print(f"{label:<32} n={lean['n']:5d}  p50 {lean['p50_ms']:6.2f} ms  "
+                      f"p99 {lean['p99_ms']:6.2f} ms  {lean['rate']:7.0f} req/s  "
+                      f"errors {lean['errors']}")  # fmt: skip
+                p99, n_errors, client = lean["p99_ms"], n_errors + lean["errors"], "wrk"
+            ok = not n_errors and p99 < 50.0 and server_alone <= 5.0
+            print(f"targets (0 errors, p99 < 50 ms under the burst [{client}], server time <= 5 ms "
+                  f"one at a time): {'met' if ok else 'NOT met'}")  # fmt: skip
         finally:
             proc.terminate()
             try:

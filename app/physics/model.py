@@ -216,14 +216,22 @@ class Prediction:
 
 
 def predict(model: Model, freq_hz, params=None) -> Prediction:
-    """Return apparent mass, glove dynamic stiffness and transmissibility on one grid."""
+    """Return apparent mass, glove dynamic stiffness and transmissibility on one grid.
+
+    The hand is solved once: apparent mass and transmissibility share its driving-point
+    stiffness (the same values `apparent_mass` and `transmissibility` return).
+    """
     f = check_freq_hz(freq_hz)
     p = model.resolve(params)
+    omega = 2 * np.pi * f
+    s_hand = model.hand(p).response(f, motion=False).driving_stiffness
+    k_g = np.asarray(model.glove(omega, p), dtype=complex)
+    k_g = np.broadcast_to(k_g, np.broadcast_shapes(k_g.shape, omega.shape)).copy()
     return Prediction(
         f,
-        apparent_mass(model, f, p),
-        dynamic_stiffness(model, f, p),
-        transmissibility(model, f, p),
+        _observe(model, "apparent_mass", omega, -s_hand / omega**2, p),
+        _observe(model, "dynamic_stiffness", omega, k_g, p),
+        _observe(model, "transmissibility", omega, k_g / (k_g + s_hand), p),
         p,
         model.name,
     )

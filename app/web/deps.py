@@ -31,8 +31,8 @@ WRITES = frozenset({"POST", "PUT", "PATCH", "DELETE"})
 OPEN_PATHS = frozenset({"/api/health"})
 
 
-def get_store(request: Request) -> Store:
-    """Return the application's store."""
+async def get_store(request: Request) -> Store:
+    """Return the application's store (async: trivial work stays on the event loop)."""
     return request.app.state.store
 
 
@@ -47,8 +47,11 @@ def needs_token(method: str, path: str, settings: Settings) -> bool:
     return method in WRITES or settings.protect_reads
 
 
-def authorize(request: Request, settings: SettingsDep) -> None:
-    """Refuse (401) API writes, and reads when protected, without the configured bearer token."""
+async def authorize(request: Request, settings: SettingsDep) -> None:
+    """Refuse (401) API writes, and reads when protected, without the configured bearer token.
+
+    Async because it never blocks: a sync dependency would cost a thread-pool hop per request.
+    """
     if not needs_token(request.method, request.url.path, settings):
         return
     scheme, _, given = request.headers.get("authorization", "").partition(" ")

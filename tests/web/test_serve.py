@@ -120,5 +120,9 @@ def test_serve_names_an_unreachable_database():
 def test_bench_api_runs_a_small_burst():
     done = glovelab("bench", "api", "--requests", "60", "--concurrency", "4", "--workers", "1")
     assert done.returncode == 0, done.stderr
-    burst = [x for x in done.stdout.splitlines() if x.startswith("POST /api/predict ")]
+    lines = done.stdout.splitlines()
+    burst = [x for x in lines if x.startswith("POST /api/predict ") and "(wrk)" not in x]
     assert len(burst) == 1 and "n=   60" in burst[0] and burst[0].endswith("errors 0")
+    lean = [x for x in lines if x.startswith("POST /api/predict (wrk)")]
+    assert len(lean) == 1  # measured with wrk, or says it is not installed
+    assert lean[0].endswith("errors 0") or "wrk is not installed" in lean[0]
