@@ -116,6 +116,17 @@ def couple(hand: LumpedSystem, glove: Callable[[np.ndarray], np.ndarray]) -> Lum
     return replace(hand, dofs=("y", *hand.dofs), elements=(*hand.elements, element), contact="y")
 
 
+def _hand_stiffness(model: Model, f: np.ndarray, p: dict) -> np.ndarray:
+    """Driving-point dynamic stiffness of the hand at the palm contact [N/m]."""
+    return model.hand(p).response(f, motion=False).driving_stiffness
+
+
+def _glove_stiffness(model: Model, omega: np.ndarray, p: dict) -> np.ndarray:
+    """Glove dynamic stiffness [N/m], broadcast to the frequency axis."""
+    k_g = np.asarray(model.glove(omega, p), dtype=complex)
+    return np.broadcast_to(k_g, np.broadcast_shapes(k_g.shape, omega.shape)).copy()
+
+
 def _observe(model: Model, quantity: str, omega, values, p):
     return values if model.observe is None else model.observe(quantity, omega, values, p)
 
@@ -134,8 +145,9 @@ def apparent_mass(model: Model, freq_hz, params=None) -> np.ndarray:
     """
     f = check_freq_hz(freq_hz)
     p = model.resolve(params)
-    values = model.hand(p).response(f, motion=False).apparent_mass
-    return _observe(model, "apparent_mass", 2 * np.pi * f, values, p)
+    omega = 2 * np.pi * f
+    values = -_hand_stiffness(model, f, p) / omega**2
+    return _observe(model, "apparent_mass", omega, values, p)
 
 
 def dynamic_stiffness(model: Model, freq_hz, params=None) -> np.ndarray:
@@ -153,8 +165,7 @@ def dynamic_stiffness(model: Model, freq_hz, params=None) -> np.ndarray:
     f = check_freq_hz(freq_hz)
     p = model.resolve(params)
     omega = 2 * np.pi * f
-    values = np.asarray(model.glove(omega, p), dtype=complex)
-    values = np.broadcast_to(values, np.broadcast_shapes(values.shape, omega.shape)).copy()
+    values = _glove_stiffness(model, omega, p)
     return _observe(model, "dynamic_stiffness", omega, values, p)
 
 
@@ -177,9 +188,8 @@ def transmissibility(model: Model, freq_hz, params=None) -> np.ndarray:
     # z_ts / y = K_g / (K_g + S_hand) with S_hand the hand's driving-point stiffness. This is
     # the coupled system `couple(hand, glove)` solved exactly (tests check it to 1e-12) at the
     # cost of the hand alone.
-    s_hand = model.hand(p).response(f, motion=False).driving_stiffness
-    k_g = model.glove(omega, p)
-    values = k_g / (k_g + s_hand)
+    k_g = _glove_stiffness(model, omega, p)
+    values = k_g / (k_g + _hand_stiffness(model, f, p))
     return _observe(model, "transmissibility", omega, values, p)
 
 
@@ -224,9 +234,8 @@ def predict(model: Model, freq_hz, params=None) -> Prediction:
     f = check_freq_hz(freq_hz)
     p = model.resolve(params)
     omega = 2 * np.pi * f
-    s_hand = model.hand(p).response(f, motion=False).driving_stiffness
-    k_g = np.asarray(model.glove(omega, p), dtype=complex)
-    k_g = np.broadcast_to(k_g, np.broadcast_shapes(k_g.shape, omega.shape)).copy()
+    s_hand = _hand_stiffness(model, f, p)
+    k_g = _glove_stiffness(model, omega, p)
     return Prediction(
         f,
         _observe(model, "apparent_mass", omega, -s_hand / omega**2, p),
