@@ -9,7 +9,8 @@ and the grounded lower arm, ``kr3, cr3`` (rotational) the fingers and the palm.
 With ``a = l2 / 2`` and ``I2 = m2 (l2^2 + d2^2) / 12`` about the finger centroid, the kinetic energy
 ``T = 1/2 (m1 + m2) z1'^2 - m2 a cos(theta0) z1' theta' + 1/2 (I2 + m2 a^2) theta'^2`` gives the
 mass matrix ``[[m1 + m2, -m2 a cos(theta0)], [-m2 a cos(theta0), I2 + m2 a^2]]`` (the paper's
-``I2 theta'^2`` read as ``1/2 I2 theta'^2``).
+``I2 theta'^2`` read as ``1/2 I2 theta'^2``). The palm's Table 1 size (l1 = 0.106 m,
+d1 = 0.045 m) does not enter the dynamics: the palm only translates.
 """
 
 from __future__ import annotations
@@ -51,10 +52,6 @@ HAND_PARAMETERS = ParameterTable(
         ),
     ]
 )
-
-#: Palm dimensions of Table 1 [m]; the palm only translates, so they do not enter the dynamics.
-PALM_LENGTH_M = 0.106
-PALM_DEPTH_M = 0.045
 
 
 def masses_from_body_mass(body_mass_kg: float) -> dict[str, float]:
