@@ -31,8 +31,13 @@ ISO_RANGE_HZ = (10**1.35, 10**3.15)
 
 
 def subject_name(spectrum: Spectrum) -> str:
-    """Return a subject's name: its ``subject`` field, else the file name without suffix."""
-    name = spectrum.meta.get("subject") if spectrum.meta else None
+    """Return a subject's name: its ``subject`` field, else the file name without suffix.
+
+    The ``subject`` field is the test condition a file states (``# subject: S7``), which
+    `app.io.read_spectrum` puts in ``meta["conditions"]`` (`MeasurementConditions.subject`).
+    """
+    conditions = spectrum.meta.get("conditions")
+    name = getattr(conditions, "subject", None)
     if name:
         return str(name)
     return Path(spectrum.name).stem if spectrum.name else "subject"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 from screen_helpers import FREQ_HZ, SUBJECTS
@@ -20,6 +21,9 @@ def _files(tmp_path):
         path = tmp_path / f"S{i + 1}.csv"
         write_spectrum_csv(synthetic_spectrum(model, "apparent_mass", FREQ_HZ, p, seed=i), path)
         hands.append(str(path))
+    # the second file names its subject: the name screening reports, not the file's
+    first, *rest = Path(hands[1]).read_text().splitlines(keepends=True)
+    Path(hands[1]).write_text("".join([first, "# subject: Anna\n", *rest]))
     glove = tmp_path / "foam.csv"
     k = synthetic_spectrum(model, "dynamic_stiffness", FREQ_HZ, {"k4": 2000.0, "c4": 3.0}, seed=5)
     write_spectrum_csv(k, glove)
@@ -34,7 +38,8 @@ def test_screen_and_design_map_commands(tmp_path, capsys):
     captured = capsys.readouterr()
     assert code == 0, captured.err
     result = json.loads(captured.out)
-    assert result["subjects"] == ["S1", "S2"]
+    assert result["subjects"] == ["S1", "Anna"]  # the subject field, else the file name
+    assert [h["name"] for h in result["hands"]] == ["S1", "Anna"]
     (material,) = result["materials"]
     assert material["name"] == "foam" and material["law"] == "kelvin_voigt"
     assert material["parameters"]["k4"] == np.float64(material["parameters"]["k4"])
@@ -50,7 +55,7 @@ def test_screen_and_design_map_commands(tmp_path, capsys):
     assert code == 0, capsys.readouterr().err
     m = json.loads(target.read_text())
     assert len(m["k4"]) == 9 and np.shape(m["pass_probability"]) == (9, 9)
-    assert m["materials"][0]["name"] == "foam"
+    assert m["materials"][0]["name"] == "foam" and m["subjects"] == ["S1", "Anna"]
     assert m["materials"][0]["k4"] == material["kelvin_voigt"]["k4"]
 
 

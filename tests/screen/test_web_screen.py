@@ -36,7 +36,7 @@ def client(tmp_path):
         yield c
 
 
-def _upload(client, spectrum, name):
+def _upload(client, spectrum, name, subject=None):
     body = {
         "quantity": spectrum.quantity,
         "frequency_hz": spectrum.freq_hz.tolist(),
@@ -44,6 +44,8 @@ def _upload(client, spectrum, name):
         "imag": spectrum.values.imag.tolist(),
         "name": name,
     }
+    if subject is not None:
+        body["subject"] = subject
     r = client.post("/api/datasets", json=body)
     assert r.status_code == 201, r.text
     return r.json()["id"]
@@ -76,7 +78,10 @@ def _spectra():
 
 def test_screening_job_matches_the_core_and_is_stored_with_the_project(client):
     hands, gloves = _spectra()
-    am = [_upload(client, s, f"S{i + 1}.csv") for i, s in enumerate(hands)]
+    # the second dataset states its subject: the name it has in the screening
+    am = [_upload(client, s, "S1.csv") for s in hands[:1]] + [
+        _upload(client, hands[1], "S2.csv", subject="Anna")
+    ]
     ks = [_upload(client, s, n) for s, n in zip(gloves, ("soft.csv", "hard.csv"), strict=True)]
     project = client.post("/api/projects", json={"name": "screening"}).json()["id"]
     body = {"dynamic_stiffness": ks, "apparent_mass": am, "draws": 20, "panels": 5}
@@ -87,7 +92,7 @@ def test_screening_job_matches_the_core_and_is_stored_with_the_project(client):
     assert len(stages) > 2  # progress was reported
     out = job["result"]
     ScreeningJSON.model_validate(out)  # the documented schema
-    assert out["subjects"] == ["S1", "S2"] and out["rule"] == "iso10819_2013"
+    assert out["subjects"] == ["S1", "Anna"] and out["rule"] == "iso10819_2013"
     assert [m["name"] for m in out["materials"]] == ["soft", "hard"]
     # the same numbers as the core on the same spectra
     named = [s.__class__(s.freq_hz, s.values, s.quantity, name=f"S{i + 1}.csv")

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from collections import OrderedDict
+from dataclasses import replace
 from threading import Lock
 
 from fastapi import APIRouter, HTTPException
 
+from app.measure.conditions import MeasurementConditions
 from app.physics import Spectrum
 from app.screen import Population, calibrate_population
 from app.screen.population import demo_subject_paths
@@ -81,7 +83,7 @@ def _start(body, spectra: Spectra, store: Store, jobs: JobRunner, kinds, work) -
     """
     kind, result_key = kinds
     materials = _spectra(spectra, body.dynamic_stiffness, "dynamic_stiffness", "dynamic_stiffness")
-    key, hands = _hands(spectra, body.apparent_mass)
+    key, hands = _hands(spectra, store, body.apparent_mass)
     _check_project(store, body.project_id)
 
     def job(progress) -> dict:
@@ -93,11 +95,24 @@ def _start(body, spectra: Spectra, store: Store, jobs: JobRunner, kinds, work) -
     return start_job(jobs, kind, body.model_dump(mode="json"), job)
 
 
-def _hands(spectra: Spectra, ids):
-    """Return the population key and its spectra (None: the demo subjects)."""
+def _hands(spectra: Spectra, store: Store, ids):
+    """Return the population key and its spectra (None: the demo subjects).
+
+    A dataset's ``subject`` (the upload's, else the file's) names its hand.
+    """
     if ids is None:
         return ("demo",), None
-    return tuple(ids), _spectra(spectra, ids, "apparent_mass", "apparent_mass")
+    hands = []
+    for spectrum, dataset_id in zip(
+        _spectra(spectra, ids, "apparent_mass", "apparent_mass"), ids, strict=True
+    ):
+        record = store.get_dataset(dataset_id, arrays=False)
+        if record is not None and record.subject:
+            stated = spectrum.meta.get("conditions") or MeasurementConditions()
+            meta = {**spectrum.meta, "conditions": replace(stated, subject=record.subject)}
+            spectrum = replace(spectrum, meta=meta)
+        hands.append(spectrum)
+    return tuple(ids), hands
 
 
 @router.post("/api/screen", status_code=202, response_model=JobCreated, responses=_RESPONSES)
