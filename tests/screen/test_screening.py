@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from screen_helpers import FREQ_HZ, kv_material, named
 
+from app.io import read_spectrum
 from app.physics import (
     Spectrum,
     impedance_transmissibility,
@@ -16,9 +17,11 @@ from app.physics import (
     transmissibility,
 )
 from app.physics.glove import SLS_PARAMETERS, standard_linear_solid
+from app.resources import data_dir
 from app.screen import Population
 from app.screen._draws import FitSpace
 from app.screen.materials import calibrate_material
+from app.screen.population import calibrate_population, demo_subject_paths
 from app.screen.screening import screen
 from app.synthetic import synthetic_spectrum
 
@@ -132,3 +135,29 @@ def test_without_calibration_uncertainty_one_subject_has_no_spread(population):
     full = screen(Population(population.hands[:1], population.model), [kv_material(1379.0, 4.12)])
     stats = full.materials[0].tr_m
     assert stats.p05 < stats.per_subject[0] < stats.p95
+
+
+def test_the_demo_foam_on_the_demo_subjects_rates_as_the_measured_glove():
+    """The bundled data: 14 subjects' apparent masses (2-350 Hz) and the foam's stiffness.
+
+    The independent reference is `data/transmissibility.csv`, the glove measured on the same
+    14 subjects (built from the truth model, arm included, which screening never sees): its
+    ISO 10819 rating is TR_M = 0.655, TR_H = 0.365. It is a median over subjects with 3 %
+    noise, the panel a mean of ratings: they agree to 0.015.
+    """
+    population = calibrate_population(demo_subject_paths())
+    assert population.names == [f"subject_{i:02d}" for i in range(1, 15)]
+    stiffness = read_spectrum(data_dir() / "dynamic_stiffness.csv", "dynamic_stiffness")
+    foam = calibrate_material(stiffness)
+    rated = screen(population, [foam], draws=10, panels_per_world=5).materials[0]
+    worn = read_spectrum(data_dir() / "transmissibility.csv", "transmissibility")
+    measured = iso10819_rating(worn)
+    assert rated.tr_m.panel == pytest.approx(measured.tr_m, abs=0.015)
+    assert rated.tr_h.panel == pytest.approx(measured.tr_h, abs=0.015)
+    assert rated.pass_probability == 1.0  # 0.66 and 0.36: far inside both limits
+    # the measured apparent masses cover the TR_M bands (22.4-224 Hz), not the TR_H ones
+    assert np.all(np.isnan(rated.tr_h.impedance))
+    for hand, model_value, impedance in zip(
+        population.hands, rated.tr_m.per_subject, rated.tr_m.impedance, strict=True
+    ):
+        assert model_value == pytest.approx(impedance, rel=2 * hand.fit_error)
