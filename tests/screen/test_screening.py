@@ -161,3 +161,49 @@ def test_the_demo_foam_on_the_demo_subjects_rates_as_the_measured_glove():
         population.hands, rated.tr_m.per_subject, rated.tr_m.impedance, strict=True
     ):
         assert model_value == pytest.approx(impedance, rel=2 * hand.fit_error)
+
+
+@pytest.mark.parametrize("uncertain", ["hand", "material"])
+def test_the_calibration_spread_is_the_delta_method_of_the_stated_covariance(population, uncertain):
+    """One subject, panels of one: the 5-95 % range of TR_M and TR_H is the calibration's alone.
+
+    Reference: the covariance the calibration states (its standard errors and correlation, the
+    log parameters' relative standard error ``stderr / value``) pushed through finite-difference
+    gradients of the dense narrow-band rating, ``sd^2 = g C g``; for a Gaussian the range is
+    ``2 * 1.645 sd`` (4000 draws: 1.4 % Monte Carlo error on it; 6 % is 4 of those). It checks
+    the fit-space covariance, its draws and their propagation.
+    """
+    empty = FitSpace((), np.zeros(0, bool), np.zeros(0), np.zeros((0, 0)), np.zeros(0), np.zeros(0))
+    hand, material = population.hands[0], kv_material(1379.0, 4.12)
+    if uncertain == "hand":
+        material = replace(material, space=empty)
+        source = hand
+    else:
+        hand = replace(hand, space=empty)
+        source = material
+    fit = source.calibration
+    names = [n for n in fit.free if fit.identifiable[n] and not fit.at_bound[n]]
+    assert len(names) >= 2
+    log_sd = np.array([fit.stderr[n] / fit.values[n] for n in names])
+    index = [fit.free.index(n) for n in names]
+    cov = np.asarray(fit.correlation)[np.ix_(index, index)] * np.outer(log_sd, log_sd)
+
+    def rating(offsets):
+        values = {**hand.values, **material.values}
+        values.update({n: fit.values[n] * np.exp(u) for n, u in zip(names, offsets, strict=True)})
+        r = _dense_rating({n: values[n] for n in hand.values}, values["k4"], values["c4"])
+        return np.array([r.tr_m, r.tr_h])
+
+    step = 1e-4
+    grad = np.stack(
+        [(rating(step * e) - rating(-step * e)) / (2 * step) for e in np.eye(len(names))], axis=1
+    )  # (2, parameters)
+    sd = np.sqrt(np.einsum("ip,pq,iq->i", grad, cov, grad))
+    rated = screen(
+        Population((hand,), population.model), [material], n_panel=1, draws=4000,
+        panels_per_world=1,
+    ).materials[0]  # fmt: skip
+    for stats, expected in zip((rated.tr_m, rated.tr_h), sd, strict=True):
+        assert expected > 1e-4 * stats.panel  # a spread to measure
+        assert stats.p95 - stats.p05 == pytest.approx(2 * 1.6449 * expected, rel=0.06)
+        assert stats.median == pytest.approx(stats.per_subject[0], abs=0.1 * expected)
