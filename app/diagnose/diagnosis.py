@@ -344,6 +344,15 @@ def _undecided(result: Search, limitations: list[str]) -> bool:
             + ", ".join(f"{e} (probability {result.effect_probability(e):.2f})" for e in weak)
             + "."
         )
+    inside = [e for e in result.order if result.support.get(e, 1.0) < 0.5]
+    if inside:
+        limitations.append(
+            "What "
+            + ", ".join(inside)
+            + " explains lies within the features that stay unexplained: the data away from "
+            "them do not speak for it, so it cannot be told from the physics that shapes them "
+            "(at best even odds)."
+        )
     if unknown > doubt:
         limitations.append(
             f"With probability {unknown:.2f} the data hold physics outside the candidates "

@@ -91,7 +91,7 @@ from . import extensions
 from .evidence import MODEL_FUNCTIONS, Evidence, evaluate, normalised_residuals
 from .locate import Mismatch, bands, locate
 from .noise import FLOOR_MAGNITUDE, FLOOR_PHASE
-from .shapes import best_shape_reduction, features
+from .shapes import MARGIN, best_shape_reduction, features
 
 __all__ = [
     "BIC_MARGIN",
@@ -266,6 +266,11 @@ class Search:
         Effects that change no supplied quantity.
     worse : tuple of str
         Quantities the chosen set fits worse than the calibrated base beyond noise.
+    dispersion : dict
+        ``{quantity: c_q}`` of the weights.
+    support : dict
+        ``{effect: probability}`` of each chosen effect on the data away from the features
+        the chosen set leaves unexplained (`_support`); empty when it leaves none.
     """
 
     null: SetFit
@@ -280,6 +285,7 @@ class Search:
     untestable: tuple[str, ...] = field(default=())
     worse: tuple[str, ...] = field(default=())
     dispersion: dict = field(default_factory=dict)
+    support: dict = field(default_factory=dict)
 
     def delta_bic(self, effects: tuple[str, ...]) -> float:
         """Return the BIC of a fitted set minus the null's, with the weights' dispersions."""
@@ -289,9 +295,14 @@ class Search:
 
     def effect_probability(self, effect: str) -> float:
         """Return the summed weight of the hypotheses whose set contains `effect` (complete
-        or with physics outside the candidates)."""
+        or with physics outside the candidates), at most its `support` away from what the chosen
+        set leaves unexplained, or 1/2 where those data do not speak for it: then it cannot be
+        told from the physics that shapes the unexplained features (even odds, not evidence
+        against it)."""
         both = (*self.probability.items(), *self.unknown.items())
-        return min(1.0, float(sum(w for s, w in both if effect in s)))  # summed rounding
+        inclusion = float(sum(w for s, w in both if effect in s))
+        cap = max(self.support.get(effect, 1.0), 0.5)
+        return min(1.0, inclusion, cap)  # 1.0: summed rounding
 
     @property
     def unknown_probability(self) -> float:
@@ -971,6 +982,8 @@ def search(
         )
         current = sr.without(current, e)
     order, ev, explained = _rank(sr, current)
+    report(0.93, "weighing the effects away from what stays unexplained")
+    support = _support(sr, current, dispersion)
     return Search(
         null=null,
         chosen=current,
@@ -984,6 +997,7 @@ def search(
         untestable=tuple(untestable),
         worse=tuple(sr.worse(current)),
         dispersion=dispersion,
+        support=support,
     )
 
 
@@ -1039,6 +1053,54 @@ def _rank(sr: _Searcher, s: SetFit):
         explained[e] = sr.explained_by(e, s)
     order = tuple(sorted(s.effects, key=lambda e: scores[e]["delta_bic"]))
     return order, scores, explained
+
+
+def _support(sr: _Searcher, s: SetFit, c: dict) -> dict[str, float]:
+    """Return ``{effect: probability}`` of each effect of `s` judged on the data away from the
+    features `s` leaves unexplained; ``{}`` when it leaves none.
+
+    Physics outside the candidates distorts every fit near its features, and a candidate can
+    earn its weight by reshaping them (a resonance or a glove law bent to the flank of a
+    feature it does not hold): the weights of `_weights` compare descriptions of the whole
+    data, and an effect that removes most of a feature's chi-square wins them although the
+    feature is something else. What an effect explains apart from those features is evidence
+    that does not depend on what they are: the set and the set without the effect are both
+    refitted with the frequencies of every remaining feature left out (each widened by
+    `app.diagnose.shapes.MARGIN`, as the shape descriptions are; from the transmissibility,
+    those of every quantity, as it combines the hand and the glove frequency by frequency),
+    and the effect's
+    probability there is ``1 / (1 + exp(delta_BIC / 2))`` (the two hypotheses at even prior
+    odds, chi-square in units of the weights' dispersions `c`). With no data left, the data
+    cannot speak for it apart from the features: 1/2.
+    """
+    if not s.effects or not s.remaining:
+        return {}
+    masks = {}
+    for q, spectrum in sr.evidence.spectra.items():
+        away = sr.masks[q].copy()
+        # TR = K_g / (K_g + S_hand) at each frequency: a feature of the hand's or the glove's
+        # test is in the transmissibility at the same frequencies
+        seen = [m for m in s.remaining if m.quantity == q or q == "transmissibility"]
+        for union, _ in features(seen):
+            f = spectrum.freq_hz
+            away &= (f < union.f_low_hz / MARGIN) | (f > union.f_high_hz * MARGIN)
+        masks[q] = away
+    n = 2 * int(sum(m.sum() for m in masks.values()))
+    if n == 0:
+        return dict.fromkeys(s.effects, 0.5)
+
+    def chi2(t: SetFit) -> float:
+        f = sr.fit(t.model, [t.values], t.free, masks, POLISH_STEPS)
+        r = normalised_residuals(sr.evidence, evaluate(t.model, sr.evidence, f.values))
+        return sum(v / c[q] for q, v in _chi2_by_quantity(r, masks).items())
+
+    full = chi2(s)
+    out = {}
+    for e in s.effects:
+        without = sr.without(s, e)
+        d_bic = full - chi2(without) + (s.k - without.k) * np.log(n)
+        out[e] = float(1.0 / (1.0 + np.exp(np.clip(d_bic / 2, -700, 700))))
+    return out
 
 
 def _unknown_chi2(sr: _Searcher, s: SetFit) -> tuple[dict, float]:

@@ -205,3 +205,30 @@ def test_a_glove_scaled_alike_is_not_told_from_a_hand_that_differs_between_tests
     assert result.left_out[0].probability <= 0.5
     assert result.verdict == "partly_explained"
     assert any("cannot tell the glove from the hand" in n for n in result.limitations)
+
+
+@pytest.mark.slow
+def test_an_effect_whose_evidence_lies_within_the_unexplained_features_gets_even_odds():
+    # a thumb (24 g on its own spring, 256 Hz) gripping the handle: no candidate holds it; a
+    # tissue layer reshapes the thumb's feature and wins the weights, but away from the
+    # features that stay unexplained the data do not speak for it
+    record, data = build_case("oov", 1, 2)
+    assert "thumb" in record["description"]
+    result = diagnose(data)
+    assert result.verdict != "explained" and result.unexplained
+    for e in result.left_out:
+        assert e.probability <= 0.5, (e.effect, e.probability)
+    assert any("lies within the features that stay unexplained" in n for n in result.limitations)
+
+
+@pytest.mark.slow
+def test_effects_supported_away_from_what_stays_unexplained_keep_their_weight():
+    # a forearm rod in 4 segments and a compliant accelerometer mount (860 Hz) in the apparent
+    # mass: the arm candidate (one mass) and the mounting resonance hold their bands; what a
+    # rod has and one mass has not stays unexplained, at other frequencies
+    record, data = build_case("compound", 3, 5)
+    assert "distributed arm" in record["description"]
+    result = diagnose(data)
+    assert {e.effect for e in result.left_out} == {"arm_inertia", "sensor_resonance"}
+    assert result.unexplained
+    assert min(e.probability for e in result.left_out) > 0.95
