@@ -1,6 +1,7 @@
 """``glovelab calibrate`` end to end."""
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -45,6 +46,30 @@ def test_calibrate_hand_writes_result_and_summary(files, tmp_path, capsys):
     assert set(result["fit"]) >= {"rms_relative_error", "aic", "bic"}
     assert any("c2" in w for w in result["warnings"])
     assert result["data"]["apparent_mass"]["file"] == str(files["apparent_mass"])
+
+
+def test_a_profile_interval_says_so_next_to_it(files, tmp_path, capsys):
+    # k2 and c2 are not identifiable from the paper's apparent mass: their intervals come
+    # from the profile likelihood, far from the covariance's stderr; the table says so
+    out = tmp_path / "result.json"
+    argv = ["calibrate", "hand", "--apparent-mass", str(files["apparent_mass"]), "--quiet"]
+    assert main([*argv, "--out", str(out)]) == 0
+    rows = {line.split()[0]: line for line in capsys.readouterr().out.splitlines()}
+    parameters = json.loads(out.read_text())["parameters"]
+    profiled = [n for n, p in parameters.items() if p.get("interval_method") == "profile"]
+    assert profiled
+    note = re.compile(r"interval from the profile likelihood \(-(\S+) / \+(\S+)\)")
+    for name, p in parameters.items():
+        if not p["free"]:
+            continue
+        found = note.search(rows[name])
+        if name not in profiled:
+            assert found is None and "profile" not in rows[name]
+            continue
+        lo, hi = p["ci95"]  # the half-widths from the interval itself, not from the engine
+        tol = 1e-9 * abs(p["value"])
+        assert float(found[1]) == pytest.approx(p["value"] - lo, rel=5e-3, abs=tol)  # 3 digits
+        assert float(found[2]) == pytest.approx(hi - p["value"], rel=5e-3, abs=tol)  # 3 digits
 
 
 def test_calibrate_hand_fix_band_objective(files, tmp_path, capsys):

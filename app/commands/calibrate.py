@@ -28,6 +28,9 @@ from ._common import (
 
 __all__ = ["format_summary", "register", "run"]
 
+#: Half-widths below this fraction of the value are round-off of an end at the value [1].
+_ROUND_OFF = 1e-9
+
 _HAND = """``glovelab calibrate hand``: fit the hand to a measured apparent mass (optionally with a
 transmissibility)."""
 _GLOVE = """``glovelab calibrate glove``: fit the glove to a measured dynamic stiffness."""
@@ -141,7 +144,11 @@ def _progress(fraction: float, stage: str) -> None:
 
 
 def format_summary(result: CalibrationResult, units: dict[str, str]) -> str:
-    """Return the human summary table of a calibration."""
+    """Return the human summary table of a calibration.
+
+    An interval from the profile likelihood says so in the note column, with its half-widths
+    below and above the value, to read beside the stderr (which is the covariance's).
+    """
     lines = [
         f"model {result.model}, objective {result.objective}, {result.method.replace('_', ' ')}"
         f" ({result.n_best} of {result.n_starts} starts reached the best cost)",
@@ -154,6 +161,12 @@ def format_summary(result: CalibrationResult, units: dict[str, str]) -> str:
             notes.append("at bound")
         if not result.identifiable[name]:
             notes.append("not identifiable")
+        if result.interval_method.get(name) == "profile":
+            value = abs(result.values[name])
+            below, above = (
+                0.0 if h <= _ROUND_OFF * value else h for h in result.profile_halfwidth[name]
+            )
+            notes.append(f"interval from the profile likelihood (-{below:.3g} / +{above:.3g})")
         lines.append(
             f"{name:<11} {result.values[name]:>11.5g} {result.stderr[name]:>10.3g} "
             f"{f'{lo:.4g} .. {hi:.4g}':>25}  {units[name]:<10} {', '.join(notes)}"
