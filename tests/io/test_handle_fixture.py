@@ -1,5 +1,8 @@
 """The realistic handle-impedance fixture: read, converted, checked, conditions kept."""
 
+import json
+import re
+
 import numpy as np
 
 from app.cli import main
@@ -44,3 +47,29 @@ def test_convert_says_it_converted_and_keeps_the_conditions(tmp_path, capsys):
     assert "# direction: z_h\n" in text and "# push_force_n: 50.0\n" in text
     back = read_spectrum(out, "apparent_mass")
     np.testing.assert_array_equal(back.values, read_spectrum(FIXTURE, "apparent_mass").values)
+
+
+def test_the_unit_less_fixture_warns_in_each_command_and_from_impedance_reads_it(tmp_path, capsys):
+    # the issue's case: an impedance file without its unit, fed as apparent mass, used to give
+    # a fit with every parameter at a bound and 97 % RMS error, and no hint
+    bare = tmp_path / "z.csv"
+    bare.write_text(FIXTURE.read_text().replace(" (N*s/m)", ""), encoding="utf-8")
+    cal = ["calibrate", "hand", "--apparent-mass", str(bare), "--starts", "2", "--quiet"]
+    for argv in (
+        ["convert", str(bare), "--quantity", "apparent_mass", "--out", str(tmp_path / "o.csv")],
+        cal,
+        ["diagnose", "--apparent-mass", str(bare), "--json"],
+    ):
+        assert main(argv) == 0
+        out, err = capsys.readouterr()
+        assert "warning: " in err and "likely cause: impedance" in err and "--from impedance" in err
+    assert json.loads(out)["left_out"] == []  # the diagnosis names no physics for it
+    assert any("sanity checks" in line for line in json.loads(out)["limitations"])
+    # read as what it is, it is the fixture: no warning, and a fit within its noise (5 %)
+    assert main([*cal, "--from", "impedance"]) == 0
+    out, err = capsys.readouterr()
+    assert "warning" not in err and "converted to apparent mass" in err
+    rms = float(re.search(r"RMS relative error apparent_mass: (\S+) in band", out)[1])
+    assert rms < 0.1
+    given = read_spectrum(bare, "apparent_mass", source_quantity="impedance")
+    np.testing.assert_array_equal(given.values, read_spectrum(FIXTURE, "apparent_mass").values)
