@@ -1077,6 +1077,11 @@ class GroupResponse(BaseModel):
     median: MagnitudePhase
     q1: MagnitudePhase = Field(..., description="25th percentile over subjects")
     q3: MagnitudePhase = Field(..., description="75th percentile over subjects")
+    warnings: list[str] = Field(
+        default_factory=list,
+        description="test conditions that differ among the datasets (the median mixes them), "
+        "as glovelab convert --median warns",
+    )
 
 
 class IsoCompareRequest(BaseModel):

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from webtools import model_spectrum, upload_json
+from webtools import model_spectrum, post_file, upload_json
 
 from app.io import read_spectrum
 from app.physics import Spectrum
@@ -64,6 +64,32 @@ def test_demo_subjects_group_is_the_median_of_the_fourteen_files(client):
     np.testing.assert_allclose(q1, np.percentile(mags, 25, axis=0), rtol=1e-9)
     np.testing.assert_allclose(q3, np.percentile(mags, 75, axis=0), rtol=1e-9)
     assert np.all(q1 < q3)  # 14 different hands
+
+
+def test_group_warns_when_the_datasets_were_measured_differently(client):
+    # as glovelab convert --median: the subject may differ, push force and direction may not
+    rows = "".join(f"{f!r},{1.0 / (1 + f / 100)!r},{-0.2 / (1 + f / 100)!r}\n" for f in F.tolist())
+    content = f"frequency_hz,real,imag\n{rows}".encode()
+
+    def upload(name, header, **form):
+        r = post_file(client, header.encode() + content, filename=f"{name}.csv", name=name, **form)
+        assert r.status_code == 201, r.text
+        return r.json()["id"]
+
+    a = upload("a", "# push_force_n: 10\n# direction: z_h\n# subject: S1\n")
+    b = upload("b", "# direction: z_h\n", push_force_n="10 N", subject="S2")
+    c = upload("c", "# push_force_n: 50\n# direction: x_h\n")
+    same = client.post("/api/compare/group", json={"datasets": [a, b]}).json()
+    assert same["warnings"] == []
+    g = client.post("/api/compare/group", json={"datasets": [a, b, c]}).json()
+    assert g["warnings"] == [
+        "push_force_n differs among the spectra (a: 10 N, b: 10 N, c: 50 N): the median mixes "
+        "different test conditions",
+        "direction differs among the spectra (a: z_h, b: z_h, c: x_h): the median mixes "
+        "different test conditions",
+    ]
+    np.testing.assert_allclose(g["median"]["magnitude"], np.abs(1 - 0.2j) / (1 + F / 100))
+    assert client.post("/api/compare/group", json={}).json()["warnings"] == []  # demo: unstated
 
 
 def test_group_refusals(client):

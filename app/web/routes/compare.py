@@ -6,6 +6,7 @@ import numpy as np
 from fastapi import APIRouter, HTTPException
 
 from app.measure import GroupSummary, median_spectrum
+from app.measure.conditions import MeasurementConditions, mixed_conditions
 from app.services import demo_subjects_group, rate_glove
 
 from ..deps import SpectraDep, StoreDep
@@ -29,7 +30,7 @@ def _pair(magnitude: np.ndarray, phase_deg: np.ndarray) -> dict:
     return {"magnitude": magnitude.tolist(), "phase_deg": phase_deg.tolist()}
 
 
-def _group_json(group: GroupSummary) -> dict:
+def _group_json(group: GroupSummary, warnings: list[str] = ()) -> dict:
     median = group.spectrum
     return {
         "quantity": median.quantity,
@@ -40,6 +41,7 @@ def _group_json(group: GroupSummary) -> dict:
         "median": _pair(median.magnitude, group.phase_median_deg),
         "q1": _pair(group.magnitude_q1, group.phase_q1_deg),
         "q3": _pair(group.magnitude_q3, group.phase_q3_deg),
+        "warnings": list(warnings),
     }
 
 
@@ -49,7 +51,8 @@ def subject_group(body: GroupRequest, spectra: SpectraDep) -> dict:
 
     Default: the 14 bundled demo subjects' apparent masses. Every spectrum is interpolated onto
     the first one's frequencies inside every spectrum's range; modulus and unwrapped phase are
-    summarised separately (`app.measure.median_spectrum`).
+    summarised separately (`app.measure.median_spectrum`). ``warnings`` names the test
+    conditions that differ among the datasets (`app.measure.conditions.mixed_conditions`).
     """
     if body.datasets is None:
         return _group_json(demo_subjects_group())
@@ -63,7 +66,11 @@ def subject_group(body: GroupRequest, spectra: SpectraDep) -> dict:
         group = median_spectrum(loaded, name=f"median of {len(loaded)} datasets")
     except ValueError as exc:
         raise HTTPException(422, f"datasets: {exc}") from None
-    return _group_json(group)
+    stated = [s.meta.get("conditions") or MeasurementConditions() for s in loaded]
+    mixed = mixed_conditions(stated, list(group.members))
+    return _group_json(
+        group, [f"{line}: the median mixes different test conditions" for line in mixed]
+    )
 
 
 @router.post("/api/compare/iso", response_model=IsoCompareResponse, responses=_ERRORS)
