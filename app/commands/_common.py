@@ -150,13 +150,10 @@ def read_measured(
 ) -> dict[str, Spectrum]:
     """Read the measured spectra given (`read_input`; None: not given) by quantity.
 
-    Warns when the transmissibility was measured in another set-up than the apparent mass.
+    A transmissibility measured in another set-up than the apparent mass is warned of by the
+    calibration's and the diagnosis's own warnings (`app.services.setup_warnings`).
     """
-    data = {q: read_input(path, q, args) for q, path in paths.items() if path is not None}
-    if "transmissibility" in data and "apparent_mass" in data:
-        sample = data["transmissibility"].meta["conditions"]
-        warn_setup(data["apparent_mass"].meta["conditions"], sample or None)
-    return data
+    return {q: read_input(path, q, args) for q, path in paths.items() if path is not None}
 
 
 def warn_setup(hand: MeasurementConditions | None, sample: MeasurementConditions | None) -> None:

@@ -17,6 +17,7 @@ from .predict import (
     predict_with_data,
     rate_model,
     rms_relative_error,
+    setup_warnings,
 )
 from .store import prepare, seed_demo
 
@@ -40,4 +41,5 @@ __all__ = [
     "run_calibration",
     "run_diagnosis",
     "seed_demo",
+    "setup_warnings",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -15,6 +16,8 @@ from app.calibrate import (
     calibrate_hand,
 )
 from app.physics import Model, Spectrum, paper_model
+
+from .predict import setup_warnings
 
 __all__ = ["DEFAULT_STARTS", "PARTS", "run_calibration"]
 
@@ -78,6 +81,12 @@ def run_calibration(
     paper_caps : bool
         Cap k2 and c2 as the paper did.
 
+    Returns
+    -------
+    CalibrationResult
+        Its ``warnings`` also say when a joint fit's apparent mass and transmissibility were
+        measured in different set-ups (`setup_warnings`).
+
     Raises
     ------
     ValueError
@@ -110,7 +119,10 @@ def run_calibration(
         "paper_caps": paper_caps,
     }
     with np.errstate(all="ignore"):  # a diverging trial point must not abort the fit
-        if part == "hand":
-            joint_tr = {k: data[k] for k in joint if k in data}
-            return calibrate_hand(model, data[quantity], chosen, **joint_tr, **options)
-        return calibrate_glove(model, data[quantity], chosen, **options)
+        if part == "glove":
+            return calibrate_glove(model, data[quantity], chosen, **options)
+        joint_tr = {k: data[k] for k in joint if k in data}
+        result = calibrate_hand(model, data[quantity], chosen, **joint_tr, **options)
+    if not joint_tr:
+        return result
+    return replace(result, warnings=(*result.warnings, *setup_warnings(data)))

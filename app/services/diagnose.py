@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 
 import numpy as np
 
@@ -10,6 +11,8 @@ from app.calibrate import DEFAULT_BAND_HZ
 from app.diagnose import Diagnosis, diagnose, start_parameters, to_json
 from app.io import spectrum_to_json
 from app.physics import Spectrum, paper_model
+
+from .predict import setup_warnings
 
 __all__ = ["check_diagnosis_request", "diagnosis_result", "run_diagnosis"]
 
@@ -32,6 +35,13 @@ def run_diagnosis(
         The keywords of `app.diagnose.diagnose`: ``params``, ``band_hz``, ``effects``,
         ``start``.
 
+    Returns
+    -------
+    Diagnosis
+        Its ``warnings`` also say when the apparent mass and the transmissibility were measured
+        in different set-ups (`setup_warnings`): the calibrated hand then predicts a
+        transmissibility of another set-up than the one measured.
+
     Raises
     ------
     ValueError
@@ -44,7 +54,10 @@ def run_diagnosis(
         options.get("start", "defaults"),
     )
     with np.errstate(all="ignore"):
-        return diagnose(data, paper_model(), progress, **options)
+        diagnosis = diagnose(data, paper_model(), progress, **options)
+    if not {"apparent_mass", "transmissibility"} <= set(data):
+        return diagnosis
+    return replace(diagnosis, warnings=(*diagnosis.warnings, *setup_warnings(data)))
 
 
 def check_diagnosis_request(

@@ -35,6 +35,7 @@ __all__ = [
     "predict_with_data",
     "rate_model",
     "rms_relative_error",
+    "setup_warnings",
 ]
 
 #: The default prediction grid: (f_min [Hz], f_max [Hz], points), linear (2 Hz steps).
@@ -116,8 +117,16 @@ def covers_rating(spectrum: Spectrum) -> bool:
     return f[0] <= grid[0] * (1 + 1e-9) and f[-1] >= grid[-1] * (1 - 1e-9)
 
 
-def _setup_warnings(measured: dict) -> list[str]:
-    """Warn when the measured hand's set-up differs from the transmissibility's (or the paper's)."""
+def setup_warnings(measured: Mapping[str, Spectrum]) -> list[str]:
+    """Warn when the measured hand's set-up differs from the transmissibility's (or the paper's).
+
+    Parameters
+    ----------
+    measured : mapping
+        ``{quantity: Spectrum}``; the apparent mass's ``meta["conditions"]`` are compared with
+        the transmissibility's, or with the paper's set-up when there is no transmissibility
+        (`app.measure.conditions.setup_differences`).
+    """
     hand = measured.get("apparent_mass")
     if hand is None or "conditions" not in hand.meta:
         return []
@@ -370,7 +379,7 @@ def _report(model, freq_hz, params, measured, rule) -> PredictionReport:
             residuals[q] = r
     tr = measured.get("transmissibility")
     return PredictionReport(
-        warnings=tuple(_setup_warnings(measured)),
+        warnings=tuple(setup_warnings(measured)),
         prediction=pred,
         extensions=tuple(model.extensions),
         measured=measured,

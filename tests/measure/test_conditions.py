@@ -98,16 +98,22 @@ def test_hand_calibrated_on_handle_data_warns_when_predicting_the_palm_transmiss
     argv = ["calibrate", "hand", "--apparent-mass", str(am), "--transmissibility", str(tr),
             "--starts", "2", "--quiet", "--out", str(result)]  # fmt: skip
     assert main(argv) == 0
-    err = capsys.readouterr().err
-    assert "contact handle, the paper's set-up has palm_adapter: the set-ups differ" in err
+    out = capsys.readouterr().out  # the calibration's own warnings (result.json's too)
+    assert "contact handle, the paper's set-up has palm_adapter: the set-ups differ" in out
+    assert any("the set-ups differ" in w for w in json.loads(result.read_text())["warnings"])
     data = json.loads(result.read_text())["data"]["apparent_mass"]
     assert data["conditions"] == {"push_force_n": 50.0, "grip_force_n": 30.0, "contact": "handle"}
     assert main(["predict", "--params", str(result)]) == 0
     err = capsys.readouterr().err
     assert "the set-ups differ" in err and "push_force_n 50 N" in err
+    # the diagnosis calibrates that hand and predicts the transmissibility: its JSON says it
+    assert main(["diagnose", "--apparent-mass", str(am), "--transmissibility", str(tr),
+                 "--json"]) == 0  # fmt: skip
+    warnings = json.loads(capsys.readouterr().out)["warnings"]
+    assert sum("the set-ups differ" in w for w in warnings) == 2
     # a transmissibility measured in the same set-up: no warning
     same = _write(synthetic_spectrum(model, "transmissibility", F, seed=2), tmp_path / "tr2.csv",
                   "# contact: handle; push_force_n: 50\n")  # fmt: skip
     argv[5] = str(same)
     assert main(argv) == 0
-    assert "set-ups differ" not in capsys.readouterr().err
+    assert "set-ups differ" not in capsys.readouterr().out

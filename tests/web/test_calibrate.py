@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from webtools import model_spectrum, upload_json
+from webtools import model_spectrum, post_file, upload_json
 
 from app.physics import paper_model
 from app.synthetic import synthetic_spectrum
@@ -53,3 +53,39 @@ def test_refusals(client, path, body, status, needle):
     r = client.post(path, json=body)
     assert r.status_code == status, r.text
     assert needle in str(r.json()["detail"])
+
+
+def _upload_with_conditions(client, spectrum, **conditions) -> str:
+    """Upload `spectrum` as a CSV file with its test conditions as form fields; return the id."""
+    rows = "".join(
+        f"{f!r},{v.real!r},{v.imag!r}\n"
+        for f, v in zip(spectrum.freq_hz.tolist(), spectrum.values.tolist(), strict=True)
+    )
+    content = f"frequency_hz,real,imag\n{rows}".encode()
+    r = post_file(client, content, quantity=spectrum.quantity, **conditions)
+    assert r.status_code == 201, r.text
+    return r.json()["id"]
+
+
+def test_joint_fit_warns_when_hand_and_transmissibility_set_ups_differ(client):
+    # as glovelab calibrate hand --transmissibility: handle data for the hand, a palm-adapter
+    # transmissibility; the same set-up on both sides gives no such warning
+    f = np.linspace(20, 200, 40)
+    handle = {"contact": "handle", "push_force_n": "50", "grip_force_n": "30"}
+    am = _upload_with_conditions(client, model_spectrum("apparent_mass", f), **handle)
+    palm = {"contact": "palm adapter", "push_force_n": "10 N"}
+    tr = _upload_with_conditions(client, model_spectrum("transmissibility", f), **palm)
+    same = _upload_with_conditions(client, model_spectrum("transmissibility", f), **handle)
+    body = {"dataset_id": am, "free": ["k1", "c1"], "starts": 2}
+    warned = client.post("/api/calibrate/hand", json={**body, "transmissibility_id": tr}).json()
+    setups = [w for w in warned["warnings"] if "the set-ups differ" in w]
+    assert setups == [
+        "the hand was calibrated on data with contact handle, the transmissibility set-up has "
+        "palm_adapter: the set-ups differ, so the predicted transmissibility may not apply",
+        "the hand was calibrated on data with push_force_n 50 N, the transmissibility set-up "
+        "has 10 N: the set-ups differ, so the predicted transmissibility may not apply",
+    ]
+    quiet = client.post("/api/calibrate/hand", json={**body, "transmissibility_id": same}).json()
+    assert not any("set-ups" in w for w in quiet["warnings"])
+    alone = client.post("/api/calibrate/hand", json=body).json()  # no transmissibility predicted
+    assert not any("set-ups" in w for w in alone["warnings"])

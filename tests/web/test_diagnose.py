@@ -4,7 +4,7 @@ import time
 
 import numpy as np
 import pytest
-from webtools import make_settings, model_spectrum, open_client, upload_json
+from webtools import make_settings, model_spectrum, open_client, post_file, upload_json
 
 from app.web.schemas import DiagnosisJobResult
 
@@ -112,3 +112,35 @@ def test_start_current_outside_the_bounds_answers_422_before_the_job(client):
     r = client.post("/api/diagnose", json=body)
     assert r.status_code == 422
     assert "parameter k1" in str(r.json()["detail"]) and "bounds" in str(r.json()["detail"])
+
+
+def _csv(spectrum) -> bytes:
+    rows = "".join(
+        f"{f!r},{v.real!r},{v.imag!r}\n"
+        for f, v in zip(spectrum.freq_hz.tolist(), spectrum.values.tolist(), strict=True)
+    )
+    return f"frequency_hz,real,imag\n{rows}".encode()
+
+
+def test_diagnosis_warns_when_hand_and_transmissibility_set_ups_differ(client):
+    # the calibrated hand predicts the transmissibility: whole-hand handle data for the hand
+    # and a palm-adapter transmissibility are different set-ups, said in the result
+    f = np.linspace(5, 300, 60)
+    form = {"contact": "handle", "push_force_n": "50"}
+    r = post_file(client, _csv(model_spectrum("apparent_mass", f)), **form)
+    am = r.json()["id"]
+    r = post_file(client, _csv(model_spectrum("transmissibility", f)), "transmissibility",
+                  "tr.csv", contact="palm_adapter", push_force_n="10")  # fmt: skip
+    tr = r.json()["id"]
+    r = client.post(
+        "/api/diagnose", json={"datasets": {"apparent_mass": am, "transmissibility": tr}}
+    )
+    job, _ = poll(client, r.json()["job_id"])
+    assert job["status"] == "done", job["error"]
+    setups = [w for w in job["result"]["warnings"] if "the set-ups differ" in w]
+    assert len(setups) == 2
+    assert "contact handle, the transmissibility set-up has palm_adapter" in setups[0]
+    assert "push_force_n 50 N, the transmissibility set-up has 10 N" in setups[1]
+    r = client.post("/api/diagnose", json={"datasets": {"apparent_mass": am}})
+    job, _ = poll(client, r.json()["job_id"])  # no transmissibility: nothing predicted to differ
+    assert not any("set-ups" in w for w in job["result"]["warnings"])
