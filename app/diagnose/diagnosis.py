@@ -81,6 +81,8 @@ PLATEAU_POINTS = 4
 #: an effect the explanation does not (a rival of comparable weight means the data do not
 #: decide between different physics: the answer is then partly explained, with its rivals).
 EXPLAINED_PROBABILITY = 0.9
+#: The description of a mismatch of data that fail the sanity checks (`app.measure.sanity`).
+_UNREAD = "not described: the {} fails the sanity checks, so its shape says nothing of the physics"
 
 Progress = Callable[[float, str], None]
 
@@ -554,8 +556,12 @@ def diagnose(
                 + "."
             )
     improved_pred = evaluate(improved_model, evidence, improved_params)
+    unread = {f.quantity for f in insane}  # a shape read off misread data says nothing
     unexplained = tuple(
-        Remaining(m, shape) for m, shape in _shapes(evidence, improved_pred, remaining)
+        Remaining(m, Shape("other", _UNREAD.format(LABELS[m.quantity]), {}))
+        if m.quantity in unread
+        else Remaining(m, shape)
+        for m, shape in _shapes(evidence, improved_pred, remaining)
     )
     if not mismatches:
         verdict = "no_mismatch"

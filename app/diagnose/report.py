@@ -149,7 +149,10 @@ def format_report(diagnosis) -> str:
         if notes:
             lines.append(f"{title}:")
             lines.extend(f"  - {n}" for n in notes)
-    lines.append("RMS relative error, calibrated base -> improved model:")
+    lines.append(
+        "RMS relative error, calibrated base -> "
+        + ("improved model:" if diagnosis.left_out else "base refitted to all the data:")
+    )
     for q, (b, a) in diagnosis.improvement.items():
         lines.append(f"  {LABELS[q]:<24} {100 * b:6.1f} % -> {100 * a:6.1f} %")
     lines.append(f"({diagnosis.seconds:.1f} s)")

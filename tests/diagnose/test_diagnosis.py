@@ -8,6 +8,7 @@ import pytest
 from app.cli import main
 from app.diagnose import VERDICTS, Diagnosis, diagnose, rms_relative_error, to_json
 from app.diagnose.noise import FLOOR_MAGNITUDE
+from app.diagnose.report import format_report
 from app.io import read_spectrum, write_spectrum_csv
 from app.physics import (
     ParameterTable,
@@ -361,6 +362,11 @@ def test_data_failing_the_sanity_checks_get_no_physics_named():
     check_contract(d, QUANTITIES)
     assert result.verdict == "unexplained" and not result.left_out
     assert any("sanity checks" in n for n in d["limitations"])
+    # no delay, resonance or gain is read off the misread apparent mass
+    failing = [u for u in d["unexplained"] if u["quantity"] == "apparent_mass"]
+    assert failing and all(u["description"].startswith("not described") for u in failing)
+    assert all(u["shape"] == "other" for u in failing)
+    assert "base refitted to all the data" in format_report(result)
 
 
 def test_start_current_outside_the_bounds_names_the_parameter():
