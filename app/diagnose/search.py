@@ -1164,7 +1164,11 @@ def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, di
     admissible sets (QAIC-style tempering, Burnham & Anderson 2002, section 6.2, per
     quantity: where even the best set misses one measurement, chi-square changes in that
     measurement are worth less, and an effect that only reshapes what stays misfit there earns
-    little weight).
+    little weight). A set fitted with a candidate outside its plausible range (`_implausible`)
+    is a description of the data too, but not by the physics that candidate stands for: its
+    score ``sum_q chi2_q / c_q + k ln n`` weighs for physics outside the candidates together
+    with the set's other effects (a palm adapter of 0.7 g, lighter than any adapter, that fits
+    better than a glove preload says the data hold something the plausible candidates do not).
 
     Returns
     -------
@@ -1188,9 +1192,20 @@ def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, di
             removed = sum(v / c[q] for q, v in described.items())
             scores.append(s.scaled_chi2(c) - removed + s.k * np.log(s.n) + penalty)
             keys.append((s.effects, True))
+    for s in sr.fits.values():
+        # a candidate fitted outside its physical range describes the data, but not as the
+        # physics it stands for: its weight is that of physics outside the candidates (with
+        # the set's other effects)
+        outside = s.reason.split(":")[0] if s.reason else ""
+        if outside in s.effects and not set(s.effects) & refused:
+            scores.append(s.scaled_chi2(c) + s.k * np.log(s.n))
+            keys.append((tuple(e for e in s.effects if e != outside), True))
     scores = np.array(scores)
     w = np.exp(-(scores - scores.min()) / 2)
     w /= w.sum()
-    complete = {e: float(x) for (e, unknown), x in zip(keys, w, strict=True) if not unknown}
-    unknown = {e: float(x) for (e, unknown), x in zip(keys, w, strict=True) if unknown}
+    complete: dict = {}
+    unknown: dict = {}
+    for (e, beyond), x in zip(keys, w, strict=True):
+        weights = unknown if beyond else complete
+        weights[e] = weights.get(e, 0.0) + float(x)
     return complete, unknown, c
