@@ -232,3 +232,24 @@ def test_effects_supported_away_from_what_stays_unexplained_keep_their_weight():
     assert {e.effect for e in result.left_out} == {"arm_inertia", "sensor_resonance"}
     assert result.unexplained
     assert min(e.probability for e in result.left_out) > 0.95
+
+
+@pytest.mark.slow
+def test_a_candidate_outside_its_plausible_range_weighs_for_physics_outside_the_candidates():
+    # a palm adapter of 0.8 g: the interface-mass fit (0.7 g) is lighter than any adapter and
+    # refused as implausible, yet it fits better than the glove preload that would stand in
+    # for it; its weight is that of physics outside the candidates, not nobody's
+    record, data = build_case("sweep", 3, 5)
+    assert "palm adapter 0.8 g" in record["description"]
+    sr, null = _searcher(data)
+    preload = sr.fit_set(("glove_preload",), null, 60)
+    adapter = sr.fit_set(("interface_mass",), null, 60)
+    assert not preload.reason and adapter.reason.startswith("interface_mass: m_i")
+    complete, unknown, c = _weights(sr, set(), set())
+    score = {s.effects: s.scaled_chi2(c) + s.k * np.log(s.n) for s in (preload, adapter)}
+    ratio = unknown.get((), 0.0) / complete[("glove_preload",)]
+    # at least the implausible set's own weight against the preload goes to the unknown
+    assert ratio >= np.exp(-(score[("interface_mass",)] - score[("glove_preload",)]) / 2) * 0.999
+    result = diagnose(data)
+    assert result.verdict != "explained"
+    assert all(e.probability < 0.5 or e.effect != "glove_preload" for e in result.left_out)
