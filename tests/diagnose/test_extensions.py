@@ -447,16 +447,26 @@ def test_glove_preload_scales_the_kelvin_voigt_glove_in_the_transmissibility_onl
     )
 
 
-def test_sensor_resonance_is_a_second_order_transfer_peaking_at_q():
+def test_sensor_resonance_is_a_mass_on_a_spring_and_damper_driven_through_them():
+    # the base-excitation transmissibility of a 10 g housing on a mount of k and c, from
+    # Newton's law m x'' = k (y - x) + c (y' - x'): x / y = (k + i w c) / (k - w^2 m + i w c)
+    m, k, c = 0.010, 3.0e5, 6.0
+    f_r, q = np.sqrt(k / m) / (2 * np.pi), np.sqrt(k * m) / c
+    f = np.geomspace(10.0, 1e5, 200)
+    w = 2 * np.pi * f
+    mount = (k + 1j * w * c) / (k - w**2 * m + 1j * w * c)
     ext = extensions.get("sensor_resonance").apply(BASE)
-    f_r, q = 800.0, 6.0
-    f = np.array([1.0, f_r, 1e5])
     ratio = transmissibility(ext, f, {"t_res_tr": 1 / f_r, "q_res_tr": q}) / transmissibility(
         BASE, f
     )
-    np.testing.assert_allclose(ratio[1], -1j * q, rtol=1e-12)  # H(f_r) = 1 / (i / Q)
-    assert abs(ratio[0] - 1) < 2e-3  # far below: unity (phase lag f / (Q f_r))
-    assert abs(ratio[2]) == pytest.approx((f_r / 1e5) ** 2, rel=1e-3)  # far above: -40 dB/dec
+    np.testing.assert_allclose(ratio, mount, rtol=1e-10)
+    at = transmissibility(ext, [f_r], {"t_res_tr": 1 / f_r, "q_res_tr": q}) / transmissibility(
+        BASE, [f_r]
+    )
+    np.testing.assert_allclose(at, 1 - 1j * q, rtol=1e-12)  # H(f_r) = (1 + i / Q) / (i / Q)
+    assert abs(ratio[0] - 1) < 1e-3  # far below: unity
+    # far above: -20 dB/dec, the damper's zero against the mass, to (1 + (q f_r / f)^2)^(1/2)
+    assert abs(ratio[-1]) == pytest.approx(f_r / (q * f[-1]), rel=1e-2)
 
 
 def test_sensor_resonance_in_the_denominator_divides_by_the_transfer():
@@ -465,19 +475,22 @@ def test_sensor_resonance_in_the_denominator_divides_by_the_transfer():
     f_r, q = 900.0, 8.0
     f = np.array([1.0, f_r, 1e5])
     ratio = apparent_mass(ext, f, {"t_res_am": -1 / f_r, "q_res_am": q}) / apparent_mass(BASE, f)
-    np.testing.assert_allclose(ratio[1], 1j / q, rtol=1e-12)  # 1 / H(f_r) = i / Q
+    np.testing.assert_allclose(ratio[1], 1 / (1 - 1j * q), rtol=1e-12)  # 1 / H(f_r)
     assert abs(ratio[0] - 1) < 2e-3
-    assert abs(ratio[2]) == pytest.approx((1e5 / f_r) ** 2, rel=1e-3)  # far above: +40 dB/dec
+    assert abs(ratio[2]) == pytest.approx(q * 1e5 / f_r, rel=1e-2)  # far above: +20 dB/dec
 
 
 @pytest.mark.parametrize("t", [1e-6, -1e-6])
 def test_sensor_resonance_sides_join_smoothly_at_the_null(t):
-    # to first order both sides are 1 + sign(t) (f t)^2 - i f t / q: no jump through t = 0
+    # to leading order both sides are 1 + sign(t) x^2 - i sign(t) x^3 / q, x = f |t|: no jump
+    # through t = 0, and no phase linear in f (that would be a delay)
     ext = extensions.get("sensor_resonance").apply(BASE)
     f, q = np.array([200.0, 1000.0]), 5.0
     ratio = transmissibility(ext, f, {"t_res_tr": t, "q_res_tr": q}) / transmissibility(BASE, f)
-    ft = f * t
-    np.testing.assert_allclose(ratio, 1 + np.sign(t) * ft**2 - 1j * ft / q, atol=1e-10)
+    x = f * abs(t)
+    np.testing.assert_allclose(
+        ratio, 1 + np.sign(t) * x**2 - 1j * np.sign(t) * x**3 / q, atol=1e-11
+    )
 
 
 def test_uncancelled_mass_adds_the_mass_to_the_measured_quantities():

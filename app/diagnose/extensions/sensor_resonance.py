@@ -1,10 +1,14 @@
 """Sensor resonance: a transducer's mounting resonance in one measurement channel.
 
-Physics: an accelerometer or force transducer is a mass on the stiffness of its mounting (a
-stud, wax, adhesive, a magnet, the housing of an adapter). Its response to the true motion is
-the second-order transfer ``H = 1 / (1 - (f / f_r)^2 + i f / (Q f_r))`` of that mounted mass:
-unity far below the mounted resonance ``f_r``, a peak of height about ``Q`` at it, and already
-below it a gain rising as ``(f / f_r)^2`` with a phase lag ``f / (Q f_r)`` [rad]. A measured
+Physics: an accelerometer or force transducer is a mass on the stiffness and damping of its
+mounting (a stud, wax, adhesive, a magnet, the housing of an adapter), driven through that
+mounting by the surface it sits on. Its response to the true motion is the base-excitation
+transmissibility of that mounted mass, ``H = (1 + i f / (Q f_r)) / (1 - (f / f_r)^2 + i f /
+(Q f_r))`` (the mount's spring and damper both carry the motion: the damper's force puts the
+zero ``1 + i f / (Q f_r)`` in the numerator): unity far below the mounted resonance ``f_r``, a
+peak of height about ``sqrt(1 + Q^2)`` at it, and already below it a gain rising as
+``(f / f_r)^2`` with a phase lag of only ``(f / f_r)^3 / Q`` [rad] (the numerator's lead
+cancels the first-order lag of the denominator). A measured
 ratio carries the transducer's transfer in its numerator or in its denominator: the force
 transducer of an apparent mass ``F / a`` or a dynamic stiffness ``F / x``, and the response
 (palm adapter) accelerometer of a transmissibility, multiply the ratio by ``H`` (a peak); the
@@ -18,10 +22,11 @@ Parameterisation: each resonance is fitted as a signed period ``t_res`` [s] and 
 factor ``q_res`` [1]: ``|t_res| = 1 / f_r``; ``t_res > 0`` is a transducer in the numerator
 (the ratio times ``H``), ``t_res < 0`` one in the denominator (the ratio divided by ``H``).
 ``t_res = 0`` is no resonance (the null, exact for any ``q_res``). The two sides join smoothly
-there: to first order both change the ratio by ``1 + sign(t) (f t)^2 - i f t / q``, so the
-phase changes linearly and the gain quadratically through zero, and the fit never has to run
-to an infinite ``f_r`` to switch the effect off or to choose a side. ``q_res`` acts only while
-its ``t_res`` is non-zero.
+there: to leading order both change the ratio by ``1 + sign(t) (f t)^2``, the gain
+quadratically through zero and the phase at higher order, and the fit never has to run to an
+infinite ``f_r`` to switch the effect off or to choose a side. ``q_res`` acts only while its
+``t_res`` is non-zero. A phase growing linearly with frequency below the resonance is not a
+mount's (it is a delay or a filter: ``sensor_delay``).
 
 Measurement changed: the magnitude and phase of the quantity whose channel resonates, from about
 a quarter of ``f_r`` upwards (``band_hz``: 100 Hz up, for the plausible ``f_r`` of 400 Hz up);
@@ -121,7 +126,8 @@ def transform(quantity: str, omega: np.ndarray, values: np.ndarray, p: dict) -> 
     (times ``H`` for ``t_res > 0``, divided by ``H`` for ``t_res < 0``)."""
     t_res, q_res = (p[n] for n in CHANNELS[quantity])
     ft = omega / (2 * np.pi) * np.abs(t_res)
-    inverse = 1.0 - ft**2 + 1j * ft / q_res  # 1 / H
+    damper = 1.0 + 1j * ft / q_res
+    inverse = (damper - ft**2) / damper  # 1 / H
     return values * np.where(np.asarray(t_res) < 0, inverse, 1.0 / inverse)
 
 
