@@ -400,6 +400,16 @@ def correlation_inflation(residuals: dict, masks: dict) -> dict[str, float]:
     return out
 
 
+def _implausible_value(module: ModuleType, f: _Fit, name: str) -> bool:
+    """Return whether the fitted `name` of `module` is outside its ``plausible`` range, or
+    (other than a stiffness or damping) pinned at a bound away from its null."""
+    v, parameter = f.values[name], module.PARAMETERS[name]
+    lo, hi = getattr(module, "plausible", {}).get(name, (-np.inf, np.inf))
+    pinned = name in f.at_bound and parameter.kind not in ("stiffness", "damping")
+    at = min(parameter.bounds, key=lambda b: abs(v - b))
+    return not lo <= v <= hi or (pinned and at != extensions.null(module)[name])
+
+
 class _Searcher:
     """State of one search: the data, the base, the fits made so far."""
 
@@ -560,8 +570,10 @@ class _Searcher:
         if not new:
             starts, groups = starts[:1], groups[:1]
         best = self.fit(model, starts, free, self.masks, steps, groups)
-        idle = self._idle_channels(effects, best)
-        if idle:
+        for rule in (self._idle_channels, self._implausible_channels):
+            idle = rule(effects, best)
+            if not idle:
+                continue
             free = [n for n in free if n not in idle]
             fixed += idle
             start = dict(best.values)
@@ -603,6 +615,32 @@ class _Searcher:
             if not all(quiet.values()):
                 idle += [n for q, names in groups.items() if quiet[q] for n in names]
         return idle
+
+    def _implausible_channels(self, effects, f: _Fit) -> list[str]:
+        """Return the parameters of the channels of channel-wise effects whose fitted values
+        are implausible (outside the extension's ``plausible`` range, or a parameter other
+        than a stiffness or damping pinned at a bound away from its null), to be fixed at their
+        null, when another channel of the same effect is not: the channels are independent
+        transducers, and one channel bent to something else must not veto the one that
+        resonates, nor stand in the set."""
+        out: list[str] = []
+        for e in effects:
+            module = self.modules[e]
+            channel = getattr(module, "channel", {})
+            fitted = set(f.problem.space.names)
+            groups: dict[str, list[str]] = {}
+            for n in self.identifiable[e]:
+                if n in channel and n in fitted:
+                    groups.setdefault(channel[n], []).append(n)
+            if len(groups) < 2:
+                continue
+            failing = {
+                q: any(_implausible_value(module, f, n) for n in names)
+                for q, names in groups.items()
+            }
+            if not all(failing.values()):
+                out += [n for q, names in groups.items() if failing[q] for n in names]
+        return out
 
     def without(self, s: SetFit, effect: str) -> SetFit:
         """Return the fit of set `s` without `effect` (fitted from `s` when not yet fitted)."""
@@ -1070,8 +1108,9 @@ def _support(sr: _Searcher, s: SetFit, c: dict) -> dict[str, float]:
     those of every quantity, as it combines the hand and the glove frequency by frequency),
     and the effect's
     probability there is ``1 / (1 + exp(delta_BIC / 2))`` (the two hypotheses at even prior
-    odds, chi-square in units of the weights' dispersions `c`). With no data left, the data
-    cannot speak for it apart from the features: 1/2.
+    odds, chi-square in units of the weights' dispersions `c`). With too few frequencies left
+    to refit the set (no more than its free parameters), the data cannot speak for it apart
+    from the features: 1/2.
     """
     if not s.effects or not s.remaining:
         return {}
@@ -1085,9 +1124,10 @@ def _support(sr: _Searcher, s: SetFit, c: dict) -> dict[str, float]:
             f = spectrum.freq_hz
             away &= (f < union.f_low_hz / MARGIN) | (f > union.f_high_hz * MARGIN)
         masks[q] = away
-    n = 2 * int(sum(m.sum() for m in masks.values()))
-    if n == 0:
+    points = int(sum(m.sum() for m in masks.values()))
+    if points <= s.k:  # too few frequencies left to refit the set there
         return dict.fromkeys(s.effects, 0.5)
+    n = 2 * points
 
     def chi2(t: SetFit) -> float:
         f = sr.fit(t.model, [t.values], t.free, masks, POLISH_STEPS)
@@ -1164,11 +1204,7 @@ def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, di
     admissible sets (QAIC-style tempering, Burnham & Anderson 2002, section 6.2, per
     quantity: where even the best set misses one measurement, chi-square changes in that
     measurement are worth less, and an effect that only reshapes what stays misfit there earns
-    little weight). A set fitted with a candidate outside its plausible range (`_implausible`)
-    is a description of the data too, but not by the physics that candidate stands for: its
-    score ``sum_q chi2_q / c_q + k ln n`` weighs for physics outside the candidates together
-    with the set's other effects (a palm adapter of 0.7 g, lighter than any adapter, that fits
-    better than a glove preload says the data hold something the plausible candidates do not).
+    little weight).
 
     Returns
     -------
@@ -1192,20 +1228,9 @@ def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, di
             removed = sum(v / c[q] for q, v in described.items())
             scores.append(s.scaled_chi2(c) - removed + s.k * np.log(s.n) + penalty)
             keys.append((s.effects, True))
-    for s in sr.fits.values():
-        # a candidate fitted outside its physical range describes the data, but not as the
-        # physics it stands for: its weight is that of physics outside the candidates (with
-        # the set's other effects)
-        outside = s.reason.split(":")[0] if s.reason else ""
-        if outside in s.effects and not set(s.effects) & refused:
-            scores.append(s.scaled_chi2(c) + s.k * np.log(s.n))
-            keys.append((tuple(e for e in s.effects if e != outside), True))
     scores = np.array(scores)
     w = np.exp(-(scores - scores.min()) / 2)
     w /= w.sum()
-    complete: dict = {}
-    unknown: dict = {}
-    for (e, beyond), x in zip(keys, w, strict=True):
-        weights = unknown if beyond else complete
-        weights[e] = weights.get(e, 0.0) + float(x)
+    complete = {e: float(x) for (e, unknown), x in zip(keys, w, strict=True) if not unknown}
+    unknown = {e: float(x) for (e, unknown), x in zip(keys, w, strict=True) if unknown}
     return complete, unknown, c

@@ -183,6 +183,22 @@ def test_a_resonance_in_one_channel_costs_and_reports_that_channel_only():
     assert {"t_res_am", "q_res_am", "t_res_tr", "q_res_tr"} <= set(top.fixed)
 
 
+def test_a_channel_bent_to_something_else_does_not_veto_the_one_that_resonates():
+    # a mount resonance at 827 Hz in the motion channel of the dynamic stiffness; fitted with
+    # it, the transmissibility channel runs to a 5.5 kHz resonance with its Q at the bound (a
+    # quadratic gain standing in for a small misfit): that channel is fixed at its null, and
+    # the stiffness channel's resonance is named, not the whole effect refused
+    record, data = build_case("single", 6, 8)
+    assert "motion channel of the dynamic stiffness" in record["description"]
+    sr, null = _searcher(data)
+    s = sr.fit_set(("sensor_resonance",), null, 60)
+    assert not s.reason, s.reason
+    assert {"t_res_tr", "q_res_tr"} <= set(s.fixed) and s.values["t_res_tr"] == 0.0
+    assert 1 / abs(s.values["t_res_ks"]) == pytest.approx(827.0, rel=0.05)
+    result = diagnose(data)
+    assert result.top == "sensor_resonance" and result.verdict == "explained"
+
+
 @pytest.mark.slow
 def test_a_fixture_mass_in_the_apparent_mass_is_told_by_the_transmissibility():
     # 10.74 g of handle left uncancelled: the hand calibrated to the apparent mass absorbs it,
@@ -223,33 +239,14 @@ def test_an_effect_whose_evidence_lies_within_the_unexplained_features_gets_even
 
 @pytest.mark.slow
 def test_effects_supported_away_from_what_stays_unexplained_keep_their_weight():
-    # a forearm rod in 4 segments and a compliant accelerometer mount (860 Hz) in the apparent
-    # mass: the arm candidate (one mass) and the mounting resonance hold their bands; what a
-    # rod has and one mass has not stays unexplained, at other frequencies
-    record, data = build_case("compound", 3, 5)
-    assert "distributed arm" in record["description"]
+    # two tissue layers in series and a glove compressed harder in the transmissibility test:
+    # the one-layer candidate and the preload hold their bands; what a second layer has and
+    # one layer has not stays unexplained, and both effects keep their confidence
+    record, data = build_case("compound", 6, 8)
+    text = record["description"]
+    assert "two tissue layers" in text and "glove compressed" in text
     result = diagnose(data)
-    assert {e.effect for e in result.left_out} == {"arm_inertia", "sensor_resonance"}
+    assert {e.effect for e in result.left_out} == {"tissue_layer", "glove_preload"}
     assert result.unexplained
     assert min(e.probability for e in result.left_out) > 0.95
 
-
-@pytest.mark.slow
-def test_a_candidate_outside_its_plausible_range_weighs_for_physics_outside_the_candidates():
-    # a palm adapter of 0.8 g: the interface-mass fit (0.7 g) is lighter than any adapter and
-    # refused as implausible, yet it fits better than the glove preload that would stand in
-    # for it; its weight is that of physics outside the candidates, not nobody's
-    record, data = build_case("sweep", 3, 5)
-    assert "palm adapter 0.8 g" in record["description"]
-    sr, null = _searcher(data)
-    preload = sr.fit_set(("glove_preload",), null, 60)
-    adapter = sr.fit_set(("interface_mass",), null, 60)
-    assert not preload.reason and adapter.reason.startswith("interface_mass: m_i")
-    complete, unknown, c = _weights(sr, set(), set())
-    score = {s.effects: s.scaled_chi2(c) + s.k * np.log(s.n) for s in (preload, adapter)}
-    ratio = unknown.get((), 0.0) / complete[("glove_preload",)]
-    # at least the implausible set's own weight against the preload goes to the unknown
-    assert ratio >= np.exp(-(score[("interface_mass",)] - score[("glove_preload",)]) / 2) * 0.999
-    result = diagnose(data)
-    assert result.verdict != "explained"
-    assert all(e.probability < 0.5 or e.effect != "glove_preload" for e in result.left_out)
