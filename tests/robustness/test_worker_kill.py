@@ -49,11 +49,20 @@ def test_a_killed_workers_jobs_end_within_the_lease(tmp_path):
             demo = client.post("/api/datasets/demo").json()["datasets"]
             body = {"datasets": {q: d["id"] for q, d in demo.items()}}
             ids = []
-            for _ in range(JOBS):  # new connections: the kernel spreads them over both workers
+            # new connections until both workers hold jobs: the kernel hands each accepted
+            # connection to one of the workers sharing the socket, with no promise of turns
+            # (a worker idle in accept can take several in a row), so a fixed count of posts
+            # may all land on one; a worker holding its `JOBS` pending answers 429
+            for _ in range(6 * JOBS):
                 with httpx.Client(base_url=server.url, timeout=60.0) as fresh:
                     r = fresh.post("/api/diagnose", json=body)
-                    assert r.status_code == 202, r.text
+                assert r.status_code in (202, 429), r.text
+                if r.status_code == 202:
                     ids.append(r.json()["job_id"])
+                owners = {o.split(":")[1] for _, o in _owners(db).values()}
+                if len(ids) >= JOBS and len(owners) == 2:
+                    break
+                time.sleep(0.05)
             deadline = time.monotonic() + 120
             while time.monotonic() < deadline:
                 running = [o for s, o in _owners(db).values() if s == "running"]
@@ -68,7 +77,7 @@ def test_a_killed_workers_jobs_end_within_the_lease(tmp_path):
             theirs = [j for j, (_, o) in _owners(db).items() if int(o.split(":")[1]) == victim]
             ended: dict[str, float] = {}
             deadline = time.monotonic() + 600
-            while len(ended) < JOBS and time.monotonic() < deadline:
+            while len(ended) < len(ids) and time.monotonic() < deadline:
                 for job_id in ids:
                     if job_id not in ended:
                         job = _job(server.url, job_id)
@@ -76,7 +85,7 @@ def test_a_killed_workers_jobs_end_within_the_lease(tmp_path):
                             ended[job_id] = time.monotonic() - killed_at
                 time.sleep(0.2)
             jobs = {j: _job(server.url, j) for j in ids}
-    assert len(ended) == JOBS, {j: jobs[j]["status"] for j in ids}
+    assert len(ended) == len(ids), {j: jobs[j]["status"] for j in ids}
     for job_id in theirs:
         job = jobs[job_id]
         assert job["status"] in ("failed", "done"), job
