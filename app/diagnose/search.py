@@ -61,6 +61,8 @@ whose remaining mismatches a description absorbs (`_weights`); an effect's proba
 summed weight of the hypotheses whose set contains it. The explanation keeps only effects of
 probability at least 1/2 (the median-probability model, optimal for prediction among the
 sets weighed: Barbieri & Berger 2004); one below is removed and the set refitted without it.
+Where the chosen set leaves features unexplained, each effect's probability is at most what the
+data away from them give it, and at most 1/2 where they do not speak for it (`_support`).
 """
 
 from __future__ import annotations
@@ -1106,11 +1108,10 @@ def _support(sr: _Searcher, s: SetFit, c: dict) -> dict[str, float]:
     refitted with the frequencies of every remaining feature left out (each widened by
     `app.diagnose.shapes.MARGIN`, as the shape descriptions are; from the transmissibility,
     those of every quantity, as it combines the hand and the glove frequency by frequency),
-    and the effect's
-    probability there is ``1 / (1 + exp(delta_BIC / 2))`` (the two hypotheses at even prior
-    odds, chi-square in units of the weights' dispersions `c`). With too few frequencies left
-    to refit the set (no more than its free parameters), the data cannot speak for it apart
-    from the features: 1/2.
+    and the effect's probability there is ``1 / (1 + exp(delta_BIC / 2))`` (the two
+    hypotheses at even prior odds, chi-square in units of the weights' dispersions `c`). With
+    too few frequencies left to refit the set (no more than its free parameters), the data
+    cannot speak for it apart from the features: 1/2.
     """
     if not s.effects or not s.remaining:
         return {}
