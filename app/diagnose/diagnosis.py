@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -525,8 +525,8 @@ def diagnose(
                 sets = [(w, s) for s, w in result.probability.items() if rival in s]
                 alternatives += _alternatives(result, [max(sets)[1]] if sets else [])
         ci95 = chosen.ci95() if result.order else {}
-        grip = _glove_or_grip(result, ci95, limitations)  # glove preload at best even odds
-        undecided = undecided or grip
+        if _glove_or_grip(result, ci95, limitations):  # glove preload at best even odds
+            result, undecided = replace(result, caps={"glove_preload": 0.5}), True
         for e in result.order:
             module = extensions.get(e)
             left_out.append(
@@ -538,9 +538,7 @@ def diagnose(
                     parameters={n: chosen.values[n] for n in module.PARAMETERS if n in chosen.free},
                     fixed={n: chosen.values[n] for n in module.PARAMETERS if n in chosen.fixed},
                     ci95={n: ci95[n] for n in module.PARAMETERS if n in chosen.free},
-                    probability=min(
-                        result.effect_probability(e), 0.5 if grip and e == "glove_preload" else 1.0
-                    ),
+                    probability=result.effect_probability(e),
                     scores=result.evidence[e],
                     explained=result.explained[e],
                 )

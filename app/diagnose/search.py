@@ -273,6 +273,10 @@ class Search:
     support : dict
         ``{effect: probability}`` of each chosen effect on the data away from the features
         the chosen set leaves unexplained (`_support`); empty when it leaves none.
+    caps : dict
+        ``{effect: largest probability}`` where the data cannot tell the effect from physics
+        no candidate describes (set by the diagnosis: a glove preload that is a hand differing
+        between the tests); empty by default.
     """
 
     null: SetFit
@@ -288,6 +292,7 @@ class Search:
     worse: tuple[str, ...] = field(default=())
     dispersion: dict = field(default_factory=dict)
     support: dict = field(default_factory=dict)
+    caps: dict = field(default_factory=dict)
 
     def delta_bic(self, effects: tuple[str, ...]) -> float:
         """Return the BIC of a fitted set minus the null's, with the weights' dispersions."""
@@ -300,11 +305,11 @@ class Search:
         or with physics outside the candidates), at most its `support` away from what the chosen
         set leaves unexplained, or 1/2 where those data do not speak for it: then it cannot be
         told from the physics that shapes the unexplained features (even odds, not evidence
-        against it)."""
+        against it), and at most its `caps`."""
         both = (*self.probability.items(), *self.unknown.items())
         inclusion = float(sum(w for s, w in both if effect in s))
-        cap = max(self.support.get(effect, 1.0), 0.5)
-        return min(1.0, inclusion, cap)  # 1.0: summed rounding
+        away = max(self.support.get(effect, 1.0), 0.5)
+        return min(1.0, inclusion, away, self.caps.get(effect, 1.0))  # 1.0: summed rounding
 
     @property
     def unknown_probability(self) -> float:
@@ -402,14 +407,27 @@ def correlation_inflation(residuals: dict, masks: dict) -> dict[str, float]:
     return out
 
 
-def _implausible_value(module: ModuleType, f: _Fit, name: str) -> bool:
-    """Return whether the fitted `name` of `module` is outside its ``plausible`` range, or
-    (other than a stiffness or damping) pinned at a bound away from its null."""
-    v, parameter = f.values[name], module.PARAMETERS[name]
+def _outside_plausible(module: ModuleType, f: _Fit, name: str) -> str:
+    """Return why the fitted `name` of `module` is outside its ``plausible`` range, or empty."""
     lo, hi = getattr(module, "plausible", {}).get(name, (-np.inf, np.inf))
-    pinned = name in f.at_bound and parameter.kind not in ("stiffness", "damping")
-    at = min(parameter.bounds, key=lambda b: abs(v - b))
-    return not lo <= v <= hi or (pinned and at != extensions.null(module)[name])
+    v = f.values.get(name)
+    if v is None or lo <= v <= hi:
+        return ""
+    unit = _unit(module.PARAMETERS[name].unit)
+    return f"{name} = {v:.4g}{unit} is outside the plausible {lo:g}-{hi:g}{unit}"
+
+
+def _pinned(module: ModuleType, f: _Fit, name: str) -> str:
+    """Return why the fitted `name` of `module` (a mass, delay or shape parameter: a
+    stiffness or damping may run to a bound, a rigid or undamped limit is physical) is pinned
+    at a bound away from its null, or empty."""
+    parameter = module.PARAMETERS[name]
+    if name not in f.at_bound or parameter.kind in ("stiffness", "damping"):
+        return ""
+    v = f.values[name]
+    if min(parameter.bounds, key=lambda b: abs(v - b)) == extensions.null(module)[name]:
+        return ""
+    return f"{name} = {v:.4g}{_unit(parameter.unit)} at its bound"
 
 
 class _Searcher:
@@ -588,6 +606,16 @@ class _Searcher:
         self.fits[effects] = result
         return result
 
+    def _channels(self, effect: str, names) -> dict[str, list[str]]:
+        """Return ``{quantity: parameters}`` of `names` by the measurement channel they sit on
+        (a channel-wise effect's ``channel``; other parameters left out)."""
+        channel = getattr(self.modules[effect], "channel", {})
+        groups: dict[str, list[str]] = {}
+        for n in names:
+            if n in channel:
+                groups.setdefault(channel[n], []).append(n)
+        return groups
+
     def _idle_channels(self, effects, f: _Fit) -> list[str]:
         """Return the parameters of the channels of channel-wise effects (one delay, resonance
         or fixture mass per measured quantity) that the fit does not support, to be fixed at
@@ -598,13 +626,9 @@ class _Searcher:
         idle: list[str] = []
         for e in effects:
             module = self.modules[e]
-            channel = getattr(module, "channel", {})
             depends = getattr(module, "depends", {})
             null = extensions.null(module)
-            groups: dict[str, list[str]] = {}
-            for n in self.identifiable[e]:
-                if n in channel:
-                    groups.setdefault(channel[n], []).append(n)
+            groups = self._channels(e, self.identifiable[e])
             if len(groups) < 2:
                 continue
             quiet = {}
@@ -626,18 +650,14 @@ class _Searcher:
         transducers, and one channel bent to something else must not veto the one that
         resonates, nor stand in the set."""
         out: list[str] = []
+        fitted = set(f.problem.space.names)
         for e in effects:
             module = self.modules[e]
-            channel = getattr(module, "channel", {})
-            fitted = set(f.problem.space.names)
-            groups: dict[str, list[str]] = {}
-            for n in self.identifiable[e]:
-                if n in channel and n in fitted:
-                    groups.setdefault(channel[n], []).append(n)
+            groups = self._channels(e, [n for n in self.identifiable[e] if n in fitted])
             if len(groups) < 2:
                 continue
             failing = {
-                q: any(_implausible_value(module, f, n) for n in names)
+                q: any(_outside_plausible(module, f, n) or _pinned(module, f, n) for n in names)
                 for q, names in groups.items()
             }
             if not all(failing.values()):
@@ -699,24 +719,14 @@ class _Searcher:
                     for n, size in depends.items()
                     if abs(f.values[size] - null[size]) < 2 * stderr.get(size, np.inf)
                 }
-            for name, (lo, hi) in getattr(module, "plausible", {}).items():
-                if name in idle:
-                    continue
-                if name in f.values and not lo <= f.values[name] <= hi:
-                    unit = _unit(module.PARAMETERS[name].unit)
-                    return (
-                        f"{e}: {name} = {f.values[name]:.4g}{unit} is outside the plausible "
-                        f"{lo:g}-{hi:g}{unit}"
-                    )
-            for name, parameter in module.PARAMETERS.items():
-                if name in idle:
-                    continue
-                if name in f.at_bound and parameter.kind not in ("stiffness", "damping"):
-                    lo, hi = parameter.bounds
-                    at = lo if abs(f.values[name] - lo) <= abs(f.values[name] - hi) else hi
-                    if at != null[name]:
-                        unit = _unit(parameter.unit)
-                        return f"{e}: {name} = {f.values[name]:.4g}{unit} at its bound"
+            for rule, names in (
+                (_outside_plausible, getattr(module, "plausible", {})),
+                (_pinned, module.PARAMETERS),
+            ):
+                for name in names:
+                    reason = "" if name in idle else rule(module, f, name)
+                    if reason:
+                        return f"{e}: {reason}"
             if module.applies_to == "glove":
                 s = self.evidence.spectra.get("dynamic_stiffness")
                 grid = s.freq_hz if s is not None else np.geomspace(10.0, 1000.0, 50)
@@ -1117,12 +1127,11 @@ def _support(sr: _Searcher, s: SetFit, c: dict) -> dict[str, float]:
         return {}
     masks = {}
     for q, spectrum in sr.evidence.spectra.items():
-        away = sr.masks[q].copy()
+        away, f = sr.masks[q].copy(), spectrum.freq_hz
         # TR = K_g / (K_g + S_hand) at each frequency: a feature of the hand's or the glove's
         # test is in the transmissibility at the same frequencies
         seen = [m for m in s.remaining if m.quantity == q or q == "transmissibility"]
         for union, _ in features(seen):
-            f = spectrum.freq_hz
             away &= (f < union.f_low_hz / MARGIN) | (f > union.f_high_hz * MARGIN)
         masks[q] = away
     points = int(sum(m.sum() for m in masks.values()))
