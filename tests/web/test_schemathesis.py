@@ -26,6 +26,10 @@ from webtools import make_settings, open_client
 pytestmark = pytest.mark.slow
 TOKEN = "schemathesis-token"
 AUTH = {"Authorization": f"Bearer {TOKEN}"}
+#: Request timeout [s], for schemathesis' default of 10 s: a synchronous calibration of up to
+#: 64 starts with a joint transmissibility can take longer than that on a loaded 2-core machine
+#: (a fresh-clone CI run timed out on one). This test checks conformance, not speed.
+REQUEST_TIMEOUT_S = 120.0
 # Every check but positive_data_acceptance: the schema cannot say that, say, real and imag need as
 # many values as frequency_hz; such requests are rightly refused with 422.
 EXCLUDED = [schemathesis.checks.positive_data_acceptance]
@@ -187,7 +191,9 @@ schema = schemathesis.pytest.from_fixture("api_schema")
 @schema.parametrize()
 @settings(max_examples=30, deadline=None, suppress_health_check=list(HealthCheck))
 def test_api_conforms_to_its_schema(case):
-    response = case.call_and_validate(headers=AUTH, excluded_checks=EXCLUDED)
+    response = case.call_and_validate(
+        headers=AUTH, excluded_checks=EXCLUDED, timeout=REQUEST_TIMEOUT_S
+    )
     SEEDED_COUNTS[f"{case.method} {case.path}"][_mode(case), response.status_code] += 1
 
 
@@ -218,6 +224,9 @@ def test_stateful_links_reach_calibrate_diagnose_and_jobs(tmp_path):
         machine = loaded.as_state_machine()
 
         class Links(machine):
+            def get_call_kwargs(self, case):
+                return {"timeout": REQUEST_TIMEOUT_S}
+
             def after_call(self, response, case):
                 super().after_call(response, case)
                 counts[f"{case.method} {case.path}"][_mode(case), response.status_code] += 1
