@@ -241,8 +241,10 @@ def test_stateful_links_reach_calibrate_diagnose_and_jobs(tmp_path):
 
         # Hypothesis expects a state machine to start afresh; this one's server keeps what earlier
         # scenarios stored, so a replayed scenario may find other rules open and the run stops
-        # with FlakyStrategyDefinition or FlakyReplay. Schemathesis' own engine counts that run
-        # as inconclusive and runs again; so does this loop (a real failure still fails the test).
+        # with FlakyStrategyDefinition or FlakyReplay, raised bare or inside Hypothesis'
+        # FlakyFailure group (hence except*). Schemathesis' own engine counts that run as
+        # inconclusive and runs again; so does this loop (any other failure, and a group's other
+        # members, still fail the test).
         runs, inconclusive, start = 0, 0, time.monotonic()
         while (elapsed := time.monotonic() - start) < STATEFUL_BUDGET_S or (
             elapsed < STATEFUL_CAP_S and set(STATEFUL_MUST_REACH) - _reached(counts)
@@ -250,7 +252,7 @@ def test_stateful_links_reach_calibrate_diagnose_and_jobs(tmp_path):
             runs += 1
             try:
                 Links.run(settings=STATEFUL_SETTINGS)
-            except (FlakyReplay, FlakyStrategyDefinition):
+            except* (FlakyReplay, FlakyStrategyDefinition):
                 inconclusive += 1
     finally:
         client.__exit__(None, None, None)
