@@ -447,6 +447,39 @@ def test_glove_preload_scales_the_kelvin_voigt_glove_in_the_transmissibility_onl
     )
 
 
+RIVALS = [(m, r) for m in MODULES for r in getattr(m, "rivals", ())]
+
+
+@pytest.mark.parametrize(("module", "rival"), RIVALS, ids=lambda x: x.name)
+def test_a_rival_at_its_null_is_the_base_and_away_from_it_changes_its_stage_only(module, rival):
+    assert isinstance(rival, extensions.Rival) and rival.title and rival.advice
+    assert rival.name not in {m.name for m in MODULES}, "a rival is not a candidate"
+    ext = rival.apply(BASE)
+    away = {n: float(np.sqrt(lo * hi)) * 1.3 for n, (lo, hi) in rival.plausible.items()}
+    for quantity, func in FUNCS.items():
+        np.testing.assert_allclose(func(ext, FREQ_HZ), func(BASE, FREQ_HZ), rtol=1e-12)
+        changed = not np.allclose(func(ext, FREQ_HZ, away), func(BASE, FREQ_HZ), rtol=1e-6)
+        assert changed == (quantity in CHANGES[rival.stage]), quantity
+    assert rival.describe(away)
+
+
+def test_a_glove_scaled_alike_is_exactly_its_rival_a_hand_scaled_by_the_inverse():
+    # TR = s K / (s K + S) = K / (K + S / s): the glove x s in the transmissibility test is a
+    # hand whose driving-point stiffness there is S / s; with unequal factors they differ
+    module = extensions.get("glove_preload")
+    glove, (hand,) = module.apply(BASE), module.rivals
+    hand = hand.apply(BASE)
+    for s in (0.6, 1.7):
+        np.testing.assert_allclose(
+            transmissibility(glove, FREQ_HZ, {"preload_k": s, "preload_c": s}),
+            transmissibility(hand, FREQ_HZ, {"grip_k": 1 / s, "grip_c": 1 / s}),
+            rtol=1e-12,
+        )
+    unequal = transmissibility(glove, FREQ_HZ, {"preload_k": 1.6, "preload_c": 0.8})
+    mirrored = transmissibility(hand, FREQ_HZ, {"grip_k": 1 / 1.6, "grip_c": 1 / 0.8})
+    assert np.max(np.abs(unequal / mirrored - 1)) > 0.01
+
+
 def test_sensor_resonance_is_a_mass_on_a_spring_and_damper_driven_through_them():
     # the base-excitation transmissibility of a 10 g housing on a mount of k and c, from
     # Newton's law m x'' = k (y - x) + c (y' - x'): x / y = (k + i w c) / (k - w^2 m + i w c)

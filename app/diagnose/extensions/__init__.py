@@ -89,6 +89,12 @@ Optionally:
     ``{parameter: size}``: the parameter acts only while the parameter `size` is away from its
     null (a wrist stiffness without an arm mass, a resonance's Q without the resonance); with
     `size` fixed at its null it is fixed there too and not counted.
+``rivals``
+    A tuple of `Rival`: physics outside the candidates that changes the same measurement in a
+    similar way (a glove compressed harder in the transmissibility test, and a hand gripping
+    harder there). The search fits each rival in the effect's place; the effect's probability
+    is at most its BIC weight against the best plausible rival, and a rival better by more
+    than `app.diagnose.search.BIC_MARGIN` removes it (`app.diagnose.search`).
 
 And of the fitting starts: the first ``grid`` parameter is the effect's size (a mass, a
 factor, a delay), and the grid reaches across the plausible range, so that starts drawn from
@@ -99,10 +105,12 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
+from collections.abc import Callable
+from dataclasses import dataclass
 from functools import cache
 from types import ModuleType
 
-from app.physics import QUANTITIES, STAGES
+from app.physics import QUANTITIES, STAGES, Model, ParameterTable
 
 __all__ = [
     "APPLIES_TO",
@@ -110,6 +118,7 @@ __all__ = [
     "DECLARED",
     "PARTS",
     "REQUIRED",
+    "Rival",
     "discover",
     "get",
     "identifiable",
@@ -142,6 +151,50 @@ CONTRACT = REQUIRED + DECLARED
 
 #: Parts of a complex quantity a signature may name.
 PARTS = ("magnitude", "phase")
+
+
+@dataclass(frozen=True)
+class Rival:
+    """Physics outside the candidates that can stand in for an effect (module ``rivals``).
+
+    A rival is never named as an explanation: it is what the data would equally be if the
+    effect were not there, so that an effect is only as likely as it is against its rivals.
+
+    Attributes
+    ----------
+    name : str
+        Its id (a model variant's effect id; not a candidate's).
+    title : str
+        What it is, in words ("the hand differing between the tests").
+    stage : str
+        Its stage (the stage contract above).
+    PARAMETERS : ParameterTable
+        Its parameters; the defaults are its null.
+    plausible : dict
+        ``{name: (low, high)}``: a rival fitted outside this range does not count.
+    grid : dict
+        ``{name: values}``: fitting starts.
+    transform : callable
+        The stage's transform.
+    describe : callable
+        ``describe(values) -> str``: the fitted rival in words, for the diagnosis' limitations.
+    advice : str
+        The measurement that would tell the effect from the rival.
+    """
+
+    name: str
+    title: str
+    stage: str
+    PARAMETERS: ParameterTable
+    plausible: dict
+    grid: dict
+    transform: Callable
+    describe: Callable[[dict], str]
+    advice: str
+
+    def apply(self, model: Model) -> Model:
+        """Return `model` with the rival added."""
+        return model.vary(self.name, self.PARAMETERS, self.stage, self.transform)
 
 
 def null(module: ModuleType) -> dict[str, float]:
@@ -226,6 +279,11 @@ def _check_declarations(label: str, module: ModuleType) -> None:
     for name, size in getattr(module, "depends", {}).items():
         if name not in params or size not in params or name == size:
             fail(f"depends[{name!r}] = {size!r} must name two different parameters")
+    for rival in getattr(module, "rivals", ()):
+        if not isinstance(rival, Rival) or rival.stage not in STAGES:
+            fail(f"rivals holds {rival!r}; give Rival objects of a known stage")
+        if set(rival.plausible) - set(rival.PARAMETERS) or set(rival.grid) - set(rival.PARAMETERS):
+            fail(f"rival {rival.name}: plausible and grid may name its parameters only")
 
 
 def get(name: str) -> ModuleType:

@@ -27,6 +27,17 @@ test is ``1 / s`` times that of the apparent-mass test (``TR = s K / (s K + S) =
 s)``): a hand gripping harder in one test than in the other shows as this effect.
 Null: ``preload_k = preload_c = 1`` (the glove of the dynamic-stiffness test exactly).
 
+Rival (``rivals``): the hand differing between the tests, its driving-point stiffness in the
+transmissibility test ``S' = grip_k Re S_hand + i grip_c Im S_hand`` (a harder grip or push
+compresses the palm tissue, another posture changes the arm's share; Dong et al. 2005 measured
+the hand's driving-point impedance changing with grip and push force). No candidate describes
+it, and with equal factors it is exactly this effect (``grip = 1 / preload``); with different
+factors the two differ, because the glove's and the hand's stiffness change differently with
+frequency, and the data decide when they can. The effect is at most as likely as it is against
+the best plausible rival, and a rival better by more than the search's BIC margin removes it:
+the transmissibility test then differs from the others by physics no candidate names. Hand
+factors are plausible within 0.4-2.5 (bounds 0.125-8).
+
 Ranges: the factors fit in log space within 0.2-8; plausible 0.5-4. The tangent (dynamic)
 stiffness of a foam depends on its static strain: past the linear-elastic start the cell walls
 buckle and it drops onto the stress plateau, then it rises several-fold as the cells close
@@ -39,7 +50,8 @@ material state.
 Reference: ISO 10819:2013, clause 6 (grip 30 N, push 50 N on the instrumented handle); ISO
 13753:2008 (transmissibility of resilient materials loaded by the hand-arm system, with its
 static load); Dong et al. (2009) on glove material dynamic stiffness under the mechanical-
-impedance method; Gibson & Ashby (1997).
+impedance method; Dong, R. G. et al. (2005), Effects of hand grip and push forces on the
+driving-point impedance of the hand-arm system (J. Sound Vib.); Gibson & Ashby (1997).
 """
 
 from __future__ import annotations
@@ -48,9 +60,9 @@ import numpy as np
 
 from app.physics import Model, Parameter, ParameterTable
 
-from . import CONTRACT
+from . import CONTRACT, Rival
 
-__all__ = [*CONTRACT, "plausible"]
+__all__ = [*CONTRACT, "plausible", "rivals"]
 
 name = "glove_preload"
 title = "Glove compressed differently in the transmissibility test"
@@ -96,3 +108,39 @@ def transform(omega: np.ndarray, s_hand: np.ndarray, k_g: np.ndarray, p: dict):
 def apply(model: Model) -> Model:
     """Return `model` whose transmissibility sees the differently compressed glove."""
     return model.vary(name, PARAMETERS, stage, transform)
+
+
+def _hand_in_tr(omega: np.ndarray, s_hand: np.ndarray, k_g: np.ndarray, p: dict):
+    """Return ``(grip_k Re S_hand + i grip_c Im S_hand, K_g)``: the hand of the TR test."""
+    return p["grip_k"] * s_hand.real + 1j * p["grip_c"] * s_hand.imag, k_g
+
+
+def _describe_hand(values: dict) -> str:
+    return (
+        "a hand whose driving-point stiffness in the transmissibility test is "
+        f"x{values['grip_k']:.3g} (storage) and x{values['grip_c']:.3g} (loss) that of the "
+        "apparent-mass test (a harder or lighter grip or push, another posture)"
+    )
+
+
+rivals = (
+    Rival(
+        name="hand_in_tr",
+        title="the hand differing between the tests",
+        stage="coupling",
+        PARAMETERS=ParameterTable(
+            [
+                Parameter("grip_k", "1", 1.0, (0.125, 8.0), "hand storage factor in TR", "other"),
+                Parameter("grip_c", "1", 1.0, (0.125, 8.0), "hand loss factor in TR", "other"),
+            ]
+        ),
+        plausible={"grip_k": (0.4, 2.5), "grip_c": (0.4, 2.5)},
+        grid={"grip_k": (0.5, 0.8, 1.25, 2.0), "grip_c": (0.5, 1.0, 2.0)},
+        transform=_hand_in_tr,
+        describe=_describe_hand,
+        advice=(
+            "Measure the apparent mass under the transmissibility test's grip and push, or the "
+            "glove's dynamic stiffness under its static load there."
+        ),
+    ),
+)
