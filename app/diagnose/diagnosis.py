@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -402,35 +402,21 @@ def _arm_or_tissue(result: Search, evidence: Evidence, limitations: list[str]) -
     return True
 
 
-def _glove_or_grip(result: Search, ci95: dict, limitations: list[str]) -> bool:
-    """Return whether a named glove preload is the same data as a hand that differs between
-    the tests, saying so.
-
-    ``TR = K_g / (K_g + S_hand)``: a glove scaled by ``s`` in the transmissibility test (equal
-    factors on its storage and loss stiffness) is exactly a hand whose driving-point stiffness
-    there is ``S_hand / s``, e.g. a hand gripping or pushing harder than in the apparent-mass
-    test (`app.diagnose.extensions.glove_preload`). No candidate describes the hand side, so
-    when the two fitted factors agree within their 95 % intervals the data cannot choose the
-    glove over the hand: at best an even chance, and the verdict is not explained.
-    """
-    if "glove_preload" not in result.order:
-        return False
-    values = result.chosen.values
-    k, c = values["preload_k"], values["preload_c"]
-    (k_lo, k_hi), (c_lo, c_hi) = (ci95.get(n, (v, v)) for n, v in (("preload_k", k),
-                                                                     ("preload_c", c)))  # fmt: skip
-    if not (k_lo <= c_hi and c_lo <= k_hi):
-        return False
-    limitations.append(
-        f"The glove preload found (storage x{k:.3g}, loss x{c:.3g} in the transmissibility "
-        "test) scales the glove's stiffness and damping alike: that is the same "
-        "transmissibility as a hand whose driving-point stiffness in that test is "
-        f"{1 / np.sqrt(k * c):.2g} times that of the apparent-mass test (a harder grip or "
-        "push, another posture). The data cannot tell the glove from the hand; measure the "
-        "apparent mass under the transmissibility test's forces, or the glove's stiffness "
-        "under its static load."
-    )
-    return True
+def _rivalled(result: Search, limitations: list[str]) -> bool:
+    """Return whether a rival of a chosen effect leaves it in doubt (its capped probability
+    below `EXPLAINED_PROBABILITY`), saying what the rival is (`app.diagnose.search._rival`)."""
+    doubtful = False
+    for e, fit in result.rivals.items():
+        p = result.caps[e]
+        if p >= EXPLAINED_PROBABILITY:
+            continue
+        doubtful = True
+        limitations.append(
+            f"The data cannot tell {e} from {fit.rival.title}: {fit.rival.describe(fit.values)} "
+            f"fits them about as well (probability of {e} against it {p:.2f}). No candidate "
+            f"describes it. {fit.rival.advice}"
+        )
+    return doubtful
 
 
 def diagnose(
@@ -524,9 +510,8 @@ def diagnose(
             if not any(rival in a["effects"] for a in alternatives):
                 sets = [(w, s) for s, w in result.probability.items() if rival in s]
                 alternatives += _alternatives(result, [max(sets)[1]] if sets else [])
+        undecided = _rivalled(result, limitations) or undecided
         ci95 = chosen.ci95() if result.order else {}
-        if _glove_or_grip(result, ci95, limitations):  # glove preload at best even odds
-            result, undecided = replace(result, caps={"glove_preload": 0.5}), True
         for e in result.order:
             module = extensions.get(e)
             left_out.append(

@@ -63,6 +63,13 @@ probability at least 1/2 (the median-probability model, optimal for prediction a
 sets weighed: Barbieri & Berger 2004); one below is removed and the set refitted without it.
 Where the chosen set leaves features unexplained, each effect's probability is at most what the
 data away from them give it, and at most 1/2 where they do not speak for it (`_support`).
+
+**Rivals**: an effect whose extension names rivals (physics outside the candidates that can
+stand in for it: a glove compressed harder in the transmissibility test, and a hand gripping
+harder there) is weighed against the best plausible one fitted in its place (`_rival`): its
+probability is at most ``1 / (1 + exp(delta_BIC / 2))``, at least 1/2, and a rival better by
+more than `BIC_MARGIN` removes it (what it explained then stays unexplained: no candidate
+names the rival).
 """
 
 from __future__ import annotations
@@ -101,6 +108,7 @@ __all__ = [
     "CV_TOLERANCE",
     "FIT_POINTS",
     "MAX_EFFECTS",
+    "RivalFit",
     "Search",
     "SetFit",
     "search",
@@ -231,6 +239,32 @@ class SetFit:
         return float(sum(chi2 / c[q] for q, chi2 in self.chi2_by_quantity.items()))
 
 
+@dataclass(frozen=True)
+class RivalFit:
+    """The best plausible rival of an effect (`app.diagnose.extensions.Rival`), fitted in its
+    place.
+
+    Attributes
+    ----------
+    rival : Rival
+        The rival.
+    values : dict
+        Its fitted parameters.
+    delta_bic : float
+        BIC of the set with the effect minus that of the set with the rival instead.
+    probability : float
+        The effect's probability against the rival, ``1 / (1 + exp(delta_bic / 2))``.
+    """
+
+    rival: extensions.Rival
+    values: dict
+    delta_bic: float
+
+    @property
+    def probability(self) -> float:
+        return float(1.0 / (1.0 + np.exp(np.clip(self.delta_bic / 2, -700, 700))))
+
+
 def bic_difference(small: SetFit, large: SetFit) -> float:
     """Return ``BIC(large) - BIC(small)`` with the larger model's dispersions."""
     c = large.dispersion
@@ -274,9 +308,11 @@ class Search:
         ``{effect: probability}`` of each chosen effect on the data away from the features
         the chosen set leaves unexplained (`_support`); empty when it leaves none.
     caps : dict
-        ``{effect: largest probability}`` where the data cannot tell the effect from physics
-        no candidate describes (set by the diagnosis: a glove preload that is a hand differing
-        between the tests); empty by default.
+        ``{effect: largest probability}``: its probability against its best rival
+        (`RivalFit`), at least 1/2 (a rival better by more than `BIC_MARGIN` removes the
+        effect instead).
+    rivals : dict
+        ``{effect: RivalFit}`` of each chosen effect whose extension names rivals.
     """
 
     null: SetFit
@@ -293,6 +329,7 @@ class Search:
     dispersion: dict = field(default_factory=dict)
     support: dict = field(default_factory=dict)
     caps: dict = field(default_factory=dict)
+    rivals: dict = field(default_factory=dict)
 
     def delta_bic(self, effects: tuple[str, ...]) -> float:
         """Return the BIC of a fitted set minus the null's, with the weights' dispersions."""
@@ -1017,6 +1054,22 @@ def search(
             refused.add(bad[0])
             current = sr.without(current, bad[0])
         rejected = {e: r for e, r in rejected.items() if e not in current.effects}
+    report(0.88, "fitting the rivals of the chosen effects")
+    rivals = {}
+    for e in current.effects:
+        fit = _rival(sr, current, e)
+        if fit is None:
+            continue
+        if fit.delta_bic > BIC_MARGIN:  # the rival, not the effect: no set holding it counts
+            rejected[e] = (
+                f"{fit.rival.describe(fit.values)} describes the data better (BIC lower by "
+                f"{fit.delta_bic:.0f}): no candidate describes {fit.rival.title}, and {e} "
+                "stood in for it"
+            )
+            refused.add(e)
+            current = sr.without(current, e)
+        else:
+            rivals[e] = fit
     report(0.9, "weighing the explanations")
     weights, unknown, dispersion = _weights(sr, refused, ruled_out)
 
@@ -1048,6 +1101,8 @@ def search(
         worse=tuple(sr.worse(current)),
         dispersion=dispersion,
         support=support,
+        caps={e: max(f.probability, 0.5) for e, f in rivals.items() if e in current.effects},
+        rivals={e: f for e, f in rivals.items() if e in current.effects},
     )
 
 
@@ -1151,6 +1206,46 @@ def _support(sr: _Searcher, s: SetFit, c: dict) -> dict[str, float]:
         d_bic = full - chi2(without) + (s.k - without.k) * np.log(n)
         out[e] = float(1.0 / (1.0 + np.exp(np.clip(d_bic / 2, -700, 700))))
     return out
+
+
+def _rival(sr: _Searcher, s: SetFit, effect: str) -> RivalFit | None:
+    """Return the best plausible rival of `effect` fitted in its place in `s`, or None.
+
+    Each rival of the effect's extension is added to the set without the effect and fitted
+    (the set's free parameters and the rival's) from that set's fit with the rival's grid,
+    and from `s`'s own fit with the rival at its null; BIC with the dispersions of `s` (as
+    in `bic_difference`). A rival fitted outside its plausible range, or pinned at a bound,
+    does not count.
+    """
+    rivals = getattr(sr.modules[effect], "rivals", ())
+    if not rivals:
+        return None
+    others = sr.without(s, effect)
+    ln_n, c = np.log(s.n), s.dispersion
+    bic = s.scaled_chi2(c) + s.k * ln_n
+    best = None
+    for rival in rivals:
+        model = rival.apply(others.model)
+        names = list(rival.PARAMETERS)
+        null = rival.PARAMETERS.defaults()
+        base = {n: v for n, v in s.values.items() if n in others.model.params}
+        starts = [dict(base, **null)] + [
+            dict(others.values, **dict(zip(rival.grid, point, strict=True)))
+            for point in itertools.product(*rival.grid.values())
+        ]
+        free = [*others.free, *names]
+        f = sr.fit(model, starts, free, sr.masks, POLISH_STEPS)
+        implausible = any(
+            not lo <= f.values[n] <= hi for n, (lo, hi) in rival.plausible.items()
+        ) or any(n in names for n in f.at_bound)
+        if implausible:
+            continue
+        r = normalised_residuals(sr.evidence, evaluate(model, sr.evidence, f.values))
+        score = sum(v / c[q] for q, v in _chi2_by_quantity(r, sr.masks).items())
+        fit = RivalFit(rival, {n: f.values[n] for n in names}, bic - score - len(free) * ln_n)
+        if best is None or fit.delta_bic > best.delta_bic:
+            best = fit
+    return best
 
 
 def _unknown_chi2(sr: _Searcher, s: SetFit) -> tuple[dict, float]:

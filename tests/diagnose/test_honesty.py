@@ -218,9 +218,26 @@ def test_a_glove_scaled_alike_is_not_told_from_a_hand_that_differs_between_tests
     data = noisy(spectra(truth, {"preload_k": 1.6, "preload_c": 1.6}), 5)
     result = diagnose(data)
     assert result.top == "glove_preload", (result.verdict, result.rejected)
-    assert result.left_out[0].probability <= 0.5
+    assert result.left_out[0].probability == pytest.approx(0.5, abs=0.01)  # even odds
     assert result.verdict == "partly_explained"
-    assert any("cannot tell the glove from the hand" in n for n in result.limitations)
+    assert any(
+        "cannot tell glove_preload from the hand differing between the tests" in n
+        for n in result.limitations
+    )
+
+
+@pytest.mark.slow
+def test_a_hand_gripping_harder_in_the_transmissibility_test_is_not_called_a_glove_preload():
+    # the palm tissue x1.67 stiffer and x1.45 more damped in the transmissibility test only:
+    # no candidate describes it; a glove preload stands in, but the hand differing between the
+    # tests (the preload's rival) fits the transmissibility better, so the preload is refused
+    # and the transmissibility test's difference stays unexplained
+    record, data = build_case("oov", 4, 6)
+    assert "hand gripping harder" in record["description"]
+    result = diagnose(data)
+    assert "glove_preload" not in {e.effect for e in result.left_out}
+    assert "hand whose driving-point stiffness" in result.rejected["glove_preload"]
+    assert result.verdict != "explained" and result.unexplained
 
 
 @pytest.mark.slow
