@@ -627,18 +627,16 @@ class _Searcher:
         if not new:
             starts, groups = starts[:1], groups[:1]
         best = self.fit(model, starts, free, self.masks, steps, groups)
-        for rule in (self._idle_channels, self._implausible_channels):
+        nulls = {n: v for e in effects for n, v in extensions.null(self.modules[e]).items()}
+
+        def refit(idle):
+            start = dict(best.values, **{n: nulls[n] for n in idle})
+            return self.fit(model, [start], [n for n in free if n not in idle], self.masks, steps)
+
+        for rule in (self._unresolved_shapes, self._idle_channels, self._implausible_channels):
             idle = rule(effects, best)
-            if not idle:
-                continue
-            free = [n for n in free if n not in idle]
-            fixed += idle
-            start = dict(best.values)
-            for e in effects:
-                start.update(
-                    {n: v for n, v in extensions.null(self.modules[e]).items() if n in idle}
-                )
-            best = self.fit(model, [start], free, self.masks, steps)
+            if idle:
+                free, fixed, best = [n for n in free if n not in idle], fixed + idle, refit(idle)
         result = self._set_fit(effects, model, best, free, fixed)
         self.fits[effects] = result
         return result
@@ -678,6 +676,19 @@ class _Searcher:
             if not all(quiet.values()):
                 idle += [n for q, names in groups.items() if quiet[q] for n in names]
         return idle
+
+    def _unresolved_shapes(self, effects, f: _Fit) -> list[str]:
+        """Return the shape parameters (an extension's ``depends``: a resonance's Q) pinned at
+        a bound away from their null, to be fixed at their null and not counted: a shape
+        that the data drive to the end of its range is not resolved by them (a resonance
+        beyond the measured band shows its flank, whatever its Q), and its size alone is
+        tested."""
+        return [
+            n
+            for e in effects
+            for n in getattr(self.modules[e], "depends", {})
+            if n in f.problem.space.names and _pinned(self.modules[e], f, n)
+        ]
 
     def _implausible_channels(self, effects, f: _Fit) -> list[str]:
         """Return the parameters of the channels of channel-wise effects whose fitted values

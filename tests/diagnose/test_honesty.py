@@ -46,6 +46,25 @@ def test_slopes_agree_within_noise_or_a_factor_two_of_one_sign():
 
 
 @pytest.mark.slow
+def test_a_resonance_q_driven_to_its_bound_is_fixed_at_its_null_and_not_counted():
+    # a nearly undamped mount (Q = 100, the bound) at 1400 Hz in the transmissibility's
+    # response channel, measured to 1000 Hz: the data see its flank, not its Q; the Q is
+    # fixed at its null and the resonance frequency alone is fitted, to the truth
+    truth = extensions.get("sensor_resonance").apply(paper_model())
+    data = noisy(spectra(truth, {"t_res_tr": 1 / 1400.0, "q_res_tr": 100.0}), 3)
+    sr, null = _searcher(data)
+    s = sr.polish(sr.fit_set(("sensor_resonance",), null, START_STEPS))
+    assert "q_res_tr" in s.fixed and s.values["q_res_tr"] == 10.0
+    assert 1 / s.values["t_res_tr"] == pytest.approx(1400.0, rel=0.03)
+    assert not s.reason
+    # a Q the data do resolve (1.5 at 700 Hz, inside the band) is fitted, to the truth
+    data = noisy(spectra(truth, {"t_res_tr": 1 / 700.0, "q_res_tr": 1.5}), 3)
+    sr, null = _searcher(data)
+    s = sr.polish(sr.fit_set(("sensor_resonance",), null, START_STEPS))
+    assert "q_res_tr" in s.free and s.values["q_res_tr"] == pytest.approx(1.5, rel=0.05)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 3, 5])
 def test_delay_refused_on_a_tissue_layer_where_opposite_sign_delays_cancel(seed):
     """The known failure: AM and TR of a weak tissue layer fitted by a delay in each, of
