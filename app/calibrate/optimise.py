@@ -106,7 +106,9 @@ def _candidates(problem: Problem, u0: np.ndarray, starts: int, seed: int, spread
     return np.vstack(picked)
 
 
-def local(problem: Problem, u0: np.ndarray, max_nfev: int | None = None):
+def local(
+    problem: Problem, u0: np.ndarray, max_nfev: int | None = None, radius: float | None = None
+):
     """Return ``(u, cost)`` of one bounded trust-region least-squares solve from `u0`.
 
     Parameters
@@ -117,8 +119,15 @@ def local(problem: Problem, u0: np.ndarray, max_nfev: int | None = None):
         Start in the fit space (clipped to the bounds).
     max_nfev : int, optional
         Step budget (residual evaluations); default ``30 (n + 1)`` for ``n`` free parameters.
+    radius : float, optional
+        Confine the solve to ``u0 +- radius (hi - lo)`` in the fit space (a share of each
+        parameter's range): a refinement that must stay near its start.
     """
     lo, hi = problem.space.lo_u, problem.space.hi_u
+    u0 = np.clip(u0, lo, hi)
+    if radius is not None:
+        reach = radius * (hi - lo)
+        lo, hi = np.maximum(lo, u0 - reach), np.minimum(hi, u0 + reach)
     sol = least_squares(
         problem.fun,
         np.clip(u0, lo, hi),

@@ -47,8 +47,9 @@ a. *signature*: the mismatch bands of the calibrated base that ``e`` removes (ba
    (`_Searcher.slope_reason`);
 b. *identifiability*: it has at least one identifiable parameter (above);
 c. *held-out evidence*: two-fold cross-validation over interleaved 1/6-octave bands (each fold
-   refined from the full fit for `CV_STEPS` steps) must not be against it: the held-out
-   chi-square may not rise by more than `CV_TOLERANCE` noise standard deviations;
+   refined from the full fit for `CV_STEPS` steps, within `CV_RADIUS` of it) must not be
+   against it: the held-out chi-square may not rise by more than `CV_TOLERANCE` noise standard
+   deviations;
 d. *no quantity worse*: the set may not fit a supplied quantity worse than the calibrated base
    beyond noise (more than ``3 sqrt(2 n_q)`` in chi-square) where the null does not.
 
@@ -104,6 +105,7 @@ from .shapes import MARGIN, best_shape_reduction, features
 
 __all__ = [
     "BIC_MARGIN",
+    "CV_RADIUS",
     "CV_STEPS",
     "CV_TOLERANCE",
     "FIT_POINTS",
@@ -132,6 +134,9 @@ STARTS = 2
 BATCH_STEPS = 4
 #: Trust-region steps of each cross-validation refit.
 CV_STEPS = 8
+#: Reach of each cross-validation refit: a share of each parameter's range in the fit space
+#: (a tenth of 1e-3-1e5 N/m is a factor 6), so that a fold refines the full fit in its basin.
+CV_RADIUS = 0.1
 #: Rise of the held-out chi-square, in its noise standard deviations, that counts as against.
 CV_TOLERANCE = 3.0
 #: A band counts as explained when its chi-square falls by at least this share.
@@ -542,11 +547,15 @@ class _Searcher:
             masks=masks,
         )  # fmt: skip
 
-    def fit(self, model: Model, starts: Sequence[dict], free, masks, steps: int, groups=None):
+    def fit(
+        self, model: Model, starts: Sequence[dict], free, masks, steps: int, groups=None,
+        radius: float | None = None,
+    ):  # fmt: skip
         """Fit `free` from the best of `starts` with `app.calibrate`: batched
         Levenberg-Marquardt steps for all of them, then a local solve of `steps` evaluations
         from the best of each group (`groups`: a group label per start; default one group),
-        the best result kept. Returns a `_Fit`."""
+        the best result kept; the local solve within `radius` of its start
+        (`app.calibrate.local`). Returns a `_Fit`."""
         problem = self.problem(model, starts[0], free, masks)
         space = problem.space
         u = np.array(
@@ -557,7 +566,7 @@ class _Searcher:
         if len(u) > 1:
             u, cost = batched_lm(problem, u, BATCH_STEPS)
             u = np.array([u[groups == g][np.argmin(cost[groups == g])] for g in np.unique(groups)])
-        u, chi2 = min((local(problem, x, steps) for x in u), key=lambda r: r[1])
+        u, chi2 = min((local(problem, x, steps, radius) for x in u), key=lambda r: r[1])
         values = {n: float(v) for n, v in problem.params(space.to_x(u)).items()}
         width = space.hi_u - space.lo_u
         near = (u - space.lo_u < AT_BOUND * width) | (space.hi_u - u < AT_BOUND * width)
@@ -727,14 +736,16 @@ class _Searcher:
     def held_out(self, s: SetFit) -> float:
         """Return the held-out chi-square of two-fold band cross-validation of set `s`.
 
-        Each fold refines the full fit locally (a few steps), so that it stays in the same
-        basin: the score measures how well the fitted shape predicts bands it was not fitted
-        to, not whether a resonance can be hidden in a gap.
+        Each fold refines the full fit locally (a few steps, within `CV_RADIUS` of it), so
+        that it stays in the same basin: the score measures how well the fitted shape
+        predicts bands it was not fitted to, not whether a resonance can be hidden in a gap,
+        nor where a parameter that only the held-out bands pinned (a palm-arm stiffness at
+        its bound) can wander without them.
         """
         if s.effects not in self._cv:
             total = 0.0
             for train, test in (self.folds, self.folds[::-1]):
-                f = self.fit(s.model, [s.values], s.free, train, CV_STEPS)
+                f = self.fit(s.model, [s.values], s.free, train, CV_STEPS, radius=CV_RADIUS)
                 r = normalised_residuals(self.evidence, evaluate(s.model, self.evidence, f.values))
                 total += float(sum(np.sum(np.abs(r[q][test[q]]) ** 2) for q in r))
             self._cv[s.effects] = total

@@ -14,6 +14,7 @@ from app.calibrate import (
     calibrate,
     calibrate_glove,
     calibrate_hand,
+    local,
     prepare,
     search,
     summarise,
@@ -394,3 +395,18 @@ def test_profile_end_when_the_profile_starts_above_the_threshold(monkeypatch):
     u = np.array([0.5, 2.0])
     end = uncertainty._profile_end(None, u, 0, threshold=0.9, bound=3.0, first_step=0.1)
     assert end == 0.5
+
+
+def test_local_solve_within_a_radius_stays_in_its_box_and_unconfined_reaches_the_truth(model):
+    truth = {"k1": 3100.0, "c1": 12.0, "kr3": 6.0, "cr3": 0.008, "m_ts": 0.009}
+    am = synthetic_spectrum(model, "apparent_mass", F, truth, 0.0, 0.0)
+    problem = prepare(model, {"apparent_mass": am}, ("k1", "c1"), dict(truth, k1=800.0, c1=40.0))
+    space = problem.space
+    u0 = space.to_u(np.array([800.0, 40.0]))
+    u, cost = local(problem, u0, 200, radius=0.05)
+    reach = 0.05 * (space.hi_u - space.lo_u)
+    assert np.all(np.abs(u - u0) <= reach * (1 + 1e-9))
+    assert np.any(np.abs(u - u0) >= reach * 0.999)  # the truth lies outside: it ends at the box
+    u, cost = local(problem, u0, 200)
+    np.testing.assert_allclose(space.to_x(u), [3100.0, 12.0], rtol=1e-6)
+    assert cost < 1e-12

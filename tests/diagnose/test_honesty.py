@@ -46,6 +46,18 @@ def test_slopes_agree_within_noise_or_a_factor_two_of_one_sign():
 
 
 @pytest.mark.slow
+def test_a_fold_refit_that_would_leave_the_basin_does_not_veto_a_true_filter():
+    # an order-6 Butterworth filter in the transmissibility's reference channel, 7 % noise on
+    # a coarse grid: the delay set fits within the noise, but refitted to half the bands the
+    # palm-arm stiffness (at its bound in the full fit) jumped six decades and the held-out
+    # chi-square rose by 2600; confined near the full fit, the folds measure prediction
+    record, data = build_case("noise", 4, 5)
+    assert "Butterworth" in record["description"]
+    result = diagnose(data)
+    assert result.top == "sensor_delay", (result.verdict, result.rejected)
+
+
+@pytest.mark.slow
 def test_a_resonance_q_driven_to_its_bound_is_fixed_at_its_null_and_not_counted():
     # a nearly undamped mount (Q = 100, the bound) at 1400 Hz in the transmissibility's
     # response channel, measured to 1000 Hz: the data see its flank, not its Q; the Q is
