@@ -636,19 +636,29 @@ class _Searcher:
         if not new:
             starts, groups = starts[:1], groups[:1]
         best = self.fit(model, starts, free, self.masks, steps, groups)
-        nulls = {n: v for e in effects for n, v in extensions.null(self.modules[e]).items()}
-
-        def refit(idle):
-            start = dict(best.values, **{n: nulls[n] for n in idle})
-            return self.fit(model, [start], [n for n in free if n not in idle], self.masks, steps)
-
-        for rule in (self._unresolved_shapes, self._idle_channels, self._implausible_channels):
-            idle = rule(effects, best)
-            if idle:
-                free, fixed, best = [n for n in free if n not in idle], fixed + idle, refit(idle)
-        result = self._set_fit(effects, model, best, free, fixed)
+        result = self._settled(effects, model, best, free, fixed, steps)
         self.fits[effects] = result
         return result
+
+    def _settled(self, effects, model: Model, best: _Fit, free, fixed, steps: int) -> SetFit:
+        """Return the set fit of `best` with its unresolved shapes, idle channels and
+        implausible channels fixed at their null, refitted after each rule that fixes any
+        (and the shapes checked again after the channel rules' refits)."""
+        nulls = {n: v for e in effects for n, v in extensions.null(self.modules[e]).items()}
+        free, fixed = list(free), list(fixed)
+        rules = (
+            self._unresolved_shapes,
+            self._idle_channels,
+            self._implausible_channels,
+            self._unresolved_shapes,
+        )
+        for rule in rules:
+            idle = rule(effects, best)
+            if idle:
+                start = dict(best.values, **{n: nulls[n] for n in idle})
+                free, fixed = [n for n in free if n not in idle], fixed + idle
+                best = self.fit(model, [start], free, self.masks, steps)
+        return self._set_fit(effects, model, best, free, fixed)
 
     def _channels(self, effect: str, names) -> dict[str, list[str]]:
         """Return ``{quantity: parameters}`` of `names` by the measurement channel they sit on
@@ -729,7 +739,7 @@ class _Searcher:
         f = self.fit(s.model, [s.values], s.free, self.masks, POLISH_STEPS)
         if f.chi2 >= s.chi2:
             return s
-        result = self._set_fit(s.effects, s.model, f, s.free, s.fixed)
+        result = self._settled(s.effects, s.model, f, s.free, s.fixed, POLISH_STEPS)
         self.fits[s.effects] = result
         return result
 
