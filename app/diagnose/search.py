@@ -896,9 +896,17 @@ class _Searcher:
         return s.chi2_by_quantity[quantity] > n_q + 3 * np.sqrt(2 * n_q)
 
     def reject(self, effect: str, s: SetFit) -> str:
-        """Return why `effect` of the chosen set `s` is refused (rules a, c, d), or empty."""
+        """Return why `effect` of the chosen set `s` is refused (rules a, c, d), or empty.
+
+        A channel-wise effect's signature is that of the channels it has free in `s` (a
+        delay in the apparent mass alone changes the apparent mass's phase alone: what it
+        removes from the transmissibility the refitted base carries there)."""
         module = self.modules[effect]
         sig = signature(module)
+        channel = getattr(module, "channel", {})
+        if channel:
+            active = {channel[n] for n in s.free if n in channel}
+            sig = {q: parts for q, parts in sig.items() if q in active}
         band = getattr(module, "band_hz", None)
 
         def in_signature(m: Mismatch) -> bool:
@@ -930,6 +938,7 @@ class _Searcher:
             told = {
                 q
                 for n in self.identifiable[effect]
+                if n in s.free
                 for alternative in requires.get(n, ())
                 if set(alternative) <= supplied
                 for q in alternative

@@ -46,6 +46,19 @@ def test_slopes_agree_within_noise_or_a_factor_two_of_one_sign():
 
 
 @pytest.mark.slow
+def test_a_delay_in_one_channel_is_held_to_that_channel_s_signature():
+    # a 0.6 g palm adapter in the transmissibility test: the delay fitted in the apparent mass
+    # alone removed a transmissibility phase band, carried there by the refitted hand; its
+    # signature is the apparent mass's phase, so that is standing in, not explaining
+    record, data = build_case("sweep", 3, 424245)
+    assert "palm adapter 0.6 g" in record["description"]
+    result = diagnose(data)
+    assert "sensor_delay" not in {e.effect for e in result.left_out}
+    assert "not the kind it can cause" in result.rejected["sensor_delay"]
+    assert "apparent_mass phase)" in result.rejected["sensor_delay"]
+
+
+@pytest.mark.slow
 def test_a_fold_refit_that_would_leave_the_basin_does_not_veto_a_true_filter():
     # an order-6 Butterworth filter in the transmissibility's reference channel, 7 % noise on
     # a coarse grid: the delay set fits within the noise, but refitted to half the bands the
