@@ -46,19 +46,6 @@ def test_slopes_agree_within_noise_or_a_factor_two_of_one_sign():
 
 
 @pytest.mark.slow
-def test_a_delay_in_one_channel_is_held_to_that_channel_s_signature():
-    # a 0.6 g palm adapter in the transmissibility test: the delay fitted in the apparent mass
-    # alone removed a transmissibility phase band, carried there by the refitted hand; its
-    # signature is the apparent mass's phase, so that is standing in, not explaining
-    record, data = build_case("sweep", 3, 424245)
-    assert "palm adapter 0.6 g" in record["description"]
-    result = diagnose(data)
-    assert "sensor_delay" not in {e.effect for e in result.left_out}
-    assert "not the kind it can cause" in result.rejected["sensor_delay"]
-    assert "apparent_mass phase)" in result.rejected["sensor_delay"]
-
-
-@pytest.mark.slow
 def test_a_fold_refit_that_would_leave_the_basin_does_not_veto_a_true_filter():
     # an order-6 Butterworth filter in the transmissibility's reference channel, 7 % noise on
     # a coarse grid: the delay set fits within the noise, but refitted to half the bands the
@@ -270,17 +257,30 @@ def test_a_glove_scaled_alike_is_not_told_from_a_hand_that_differs_between_tests
     )
 
 
-@pytest.mark.slow
-def test_a_hand_gripping_harder_in_the_transmissibility_test_is_not_called_a_glove_preload():
+STAND_INS = [
     # the palm tissue x1.67 stiffer and x1.45 more damped in the transmissibility test only:
     # no candidate describes it; a glove preload stands in, but the hand differing between the
-    # tests (the preload's rival) fits the transmissibility better, so the preload is refused
-    # and the transmissibility test's difference stays unexplained
-    record, data = build_case("oov", 4, 6)
-    assert "hand gripping harder" in record["description"]
+    # tests (the preload's rival) fits the transmissibility better
+    (("oov", 4, 6), "hand gripping harder", "glove_preload", ["hand whose driving-point"]),
+    # a 0.6 g palm adapter in the transmissibility test: the delay fitted in the apparent mass
+    # alone removed a transmissibility phase band, carried there by the refitted hand; its
+    # signature is the apparent mass's phase
+    (("sweep", 3, 424245), "palm adapter 0.6 g", "sensor_delay",
+     ["not the kind it can cause", "apparent_mass phase)"]),
+]  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("case", "truth", "effect", "reasons"), STAND_INS)
+def test_a_candidate_that_stands_in_for_other_physics_is_refused_and_says_why(
+    case, truth, effect, reasons
+):
+    record, data = build_case(*case)
+    assert truth in record["description"]
     result = diagnose(data)
-    assert "glove_preload" not in {e.effect for e in result.left_out}
-    assert "hand whose driving-point stiffness" in result.rejected["glove_preload"]
+    assert effect not in {e.effect for e in result.left_out}
+    for reason in reasons:
+        assert reason in result.rejected[effect]
     assert result.verdict != "explained" and result.unexplained
 
 
@@ -310,4 +310,3 @@ def test_effects_supported_away_from_what_stays_unexplained_keep_their_weight():
     assert {e.effect for e in result.left_out} == {"tissue_layer", "glove_preload"}
     assert result.unexplained
     assert min(e.probability for e in result.left_out) > 0.95
-
