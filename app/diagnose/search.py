@@ -57,9 +57,11 @@ A refused effect is removed, the set refitted and checked again.
 
 **Probabilities**: BIC weights ``exp(-BIC / 2)`` over two hypotheses per admissible set fitted
 (the null included; sets holding a refused effect, or ruled out by a rule when tried,
-excluded): the set is the whole explanation, or the set plus physics outside the candidates
-whose remaining mismatches a description absorbs (`_weights`); an effect's probability is the
-summed weight of the hypotheses whose set contains it. The explanation keeps only effects of
+excluded; a set whose effect has a secondary element, a palm adapter's contact, is weighed
+with it at its null too, the nested submodel, and the two weights summed): the set is the
+whole explanation, or the set plus physics outside the candidates whose remaining mismatches a
+description absorbs (`_weights`); an effect's probability is the summed weight of the
+hypotheses whose set contains it. The explanation keeps only effects of
 probability at least 1/2 (the median-probability model, optimal for prediction among the
 sets weighed: Barbieri & Berger 2004); one below is removed and the set refitted without it.
 Where the chosen set leaves features unexplained, each effect's probability is at most what the
@@ -731,6 +733,33 @@ class _Searcher:
                 out += [n for q, names in groups.items() if failing[q] for n in names]
         return out
 
+    def elements_at_null(self, s: SetFit) -> list[SetFit]:
+        """Return the fits of set `s` with each effect's secondary element at its null (a
+        parameter other than the size, the first of the extension's ``grid``, that others
+        ``depends`` on, with those: a palm adapter's contact compliance and damping, the
+        rigid contact), for the weights: the nested submodel is a hypothesis of its own, and
+        where the data do not see the element it does not pay for it (`_weights`). Each is
+        kept only when plausible; not cached."""
+        out = []
+        for e in s.effects:
+            module = self.modules[e]
+            if getattr(module, "channel", None):
+                continue  # a channel at its null: `_idle_channels`
+            depends, null = getattr(module, "depends", {}), extensions.null(module)
+            size = next(iter(module.grid))
+            for root in sorted(set(depends.values()) - {size}):
+                idle = [n for n in (root, *(d for d, m in depends.items() if m == root))
+                        if n in s.free]  # fmt: skip
+                if root not in idle:
+                    continue
+                free = [n for n in s.free if n not in idle]
+                start = dict(s.values, **{n: null[n] for n in idle})
+                f = self.fit(s.model, [start], free, self.masks, POLISH_STEPS)
+                sub = self._set_fit(s.effects, s.model, f, free, [*s.fixed, *idle])
+                if not sub.reason:
+                    out.append(sub)
+        return out
+
     def without(self, s: SetFit, effect: str) -> SetFit:
         """Return the fit of set `s` without `effect` (fitted from `s` when not yet fitted)."""
         return self.fit_set(tuple(e for e in s.effects if e != effect), s, POLISH_STEPS)
@@ -1364,6 +1393,7 @@ def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, di
         for s in sr.fits.values()
         if not s.reason and not set(s.effects) & refused and s.effects not in ruled_out
     ]
+    sets += [sub for s in list(sets) for sub in sr.elements_at_null(s)]
     c = {q: max(min(s.dispersion[q] for s in sets), 1.0) for q in sets[0].chi2_by_quantity}
     scores, keys = [], []
     for s in sets:
@@ -1377,6 +1407,9 @@ def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, di
     scores = np.array(scores)
     w = np.exp(-(scores - scores.min()) / 2)
     w /= w.sum()
-    complete = {e: float(x) for (e, unknown), x in zip(keys, w, strict=True) if not unknown}
-    unknown = {e: float(x) for (e, unknown), x in zip(keys, w, strict=True) if unknown}
+    complete: dict[tuple[str, ...], float] = {}
+    unknown: dict[tuple[str, ...], float] = {}
+    for (e, outside), x in zip(keys, w, strict=True):  # a set and its submodels: one weight
+        target = unknown if outside else complete
+        target[e] = target.get(e, 0.0) + float(x)
     return complete, unknown, c

@@ -46,6 +46,23 @@ def test_slopes_agree_within_noise_or_a_factor_two_of_one_sign():
 
 
 @pytest.mark.slow
+def test_a_rigid_palm_adapter_and_an_over_cancelled_rig_are_the_same_data_and_weigh_alike():
+    # 17.5 g on a stiff contact (6e5 N/m) in the transmissibility test is the hand's contact
+    # mass + 17.5 g there, which an apparent-mass rig over-cancelled by 17.5 g shows as well;
+    # weighed with its contact compliance at its null (the rigid submodel), the adapter does
+    # not pay for a compliance the data do not see, and neither is named with confidence
+    record, data = build_case("noise", 3, 424245)
+    assert "palm adapter 17.5 g" in record["description"]
+    result = diagnose(data)
+    assert result.verdict != "explained"
+    weights = {tuple(a["effects"]): a["probability"] for a in result.alternatives}
+    for e in result.left_out:
+        weights[(e.effect,)] = e.probability
+    assert weights[("interface_mass",)] == pytest.approx(0.5, abs=0.05)
+    assert weights[("uncancelled_mass",)] == pytest.approx(0.5, abs=0.05)
+
+
+@pytest.mark.slow
 def test_a_fold_refit_that_would_leave_the_basin_does_not_veto_a_true_filter():
     # an order-6 Butterworth filter in the transmissibility's reference channel, 7 % noise on
     # a coarse grid: the delay set fits within the noise, but refitted to half the bands the
