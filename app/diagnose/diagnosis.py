@@ -407,7 +407,7 @@ def _rivalled(result: Search, limitations: list[str]) -> bool:
     below `EXPLAINED_PROBABILITY`), saying what the rival is (`app.diagnose.search._rival`)."""
     doubtful = False
     for e, fit in result.rivals.items():
-        p = result.caps[e]
+        p = fit.cap
         if p >= EXPLAINED_PROBABILITY:
             continue
         doubtful = True

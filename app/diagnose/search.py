@@ -84,6 +84,7 @@ from functools import cached_property
 from types import ModuleType
 
 import numpy as np
+from scipy.special import expit
 
 from app.calibrate import (
     AT_BOUND,
@@ -261,6 +262,8 @@ class RivalFit:
         BIC of the set with the effect minus that of the set with the rival instead.
     probability : float
         The effect's probability against the rival, ``1 / (1 + exp(delta_bic / 2))``.
+    cap : float
+        The largest probability the effect may state: `probability`, at least 1/2.
     """
 
     rival: extensions.Rival
@@ -269,7 +272,11 @@ class RivalFit:
 
     @property
     def probability(self) -> float:
-        return float(1.0 / (1.0 + np.exp(np.clip(self.delta_bic / 2, -700, 700))))
+        return float(expit(-self.delta_bic / 2))
+
+    @property
+    def cap(self) -> float:
+        return max(self.probability, 0.5)
 
 
 def bic_difference(small: SetFit, large: SetFit) -> float:
@@ -314,12 +321,9 @@ class Search:
     support : dict
         ``{effect: probability}`` of each chosen effect on the data away from the features
         the chosen set leaves unexplained (`_support`); empty when it leaves none.
-    caps : dict
-        ``{effect: largest probability}``: its probability against its best rival
-        (`RivalFit`), at least 1/2 (a rival better by more than `BIC_MARGIN` removes the
-        effect instead).
     rivals : dict
-        ``{effect: RivalFit}`` of each chosen effect whose extension names rivals.
+        ``{effect: RivalFit}`` of each chosen effect whose extension names rivals (a rival
+        better by more than `BIC_MARGIN` removed the effect instead).
     """
 
     null: SetFit
@@ -335,7 +339,6 @@ class Search:
     worse: tuple[str, ...] = field(default=())
     dispersion: dict = field(default_factory=dict)
     support: dict = field(default_factory=dict)
-    caps: dict = field(default_factory=dict)
     rivals: dict = field(default_factory=dict)
 
     def delta_bic(self, effects: tuple[str, ...]) -> float:
@@ -349,11 +352,12 @@ class Search:
         or with physics outside the candidates), at most its `support` away from what the chosen
         set leaves unexplained, or 1/2 where those data do not speak for it: then it cannot be
         told from the physics that shapes the unexplained features (even odds, not evidence
-        against it), and at most its `caps`."""
+        against it), and at most its `RivalFit.cap`."""
         both = (*self.probability.items(), *self.unknown.items())
         inclusion = float(sum(w for s, w in both if effect in s))
         away = max(self.support.get(effect, 1.0), 0.5)
-        return min(1.0, inclusion, away, self.caps.get(effect, 1.0))  # 1.0: summed rounding
+        rival = self.rivals[effect].cap if effect in self.rivals else 1.0
+        return min(1.0, inclusion, away, rival)  # 1.0: summed rounding
 
     @property
     def unknown_probability(self) -> float:
@@ -451,7 +455,7 @@ def correlation_inflation(residuals: dict, masks: dict) -> dict[str, float]:
     return out
 
 
-def _outside_plausible(module: ModuleType, f: _Fit, name: str) -> str:
+def _outside_plausible(module: ModuleType | extensions.Rival, f: _Fit, name: str) -> str:
     """Return why the fitted `name` of `module` is outside its ``plausible`` range, or empty."""
     lo, hi = getattr(module, "plausible", {}).get(name, (-np.inf, np.inf))
     v = f.values.get(name)
@@ -461,7 +465,7 @@ def _outside_plausible(module: ModuleType, f: _Fit, name: str) -> str:
     return f"{name} = {v:.4g}{unit} is outside the plausible {lo:g}-{hi:g}{unit}"
 
 
-def _pinned(module: ModuleType, f: _Fit, name: str) -> str:
+def _pinned(module: ModuleType | extensions.Rival, f: _Fit, name: str) -> str:
     """Return why the fitted `name` of `module` (a mass, delay or shape parameter: a
     stiffness or damping may run to a bound, a rigid or undamped limit is physical) is pinned
     at a bound away from its null, or empty."""
@@ -1171,7 +1175,6 @@ def search(
         worse=tuple(sr.worse(current)),
         dispersion=dispersion,
         support=support,
-        caps={e: max(f.probability, 0.5) for e, f in rivals.items() if e in current.effects},
         rivals={e: f for e, f in rivals.items() if e in current.effects},
     )
 
@@ -1274,7 +1277,7 @@ def _support(sr: _Searcher, s: SetFit, c: dict) -> dict[str, float]:
     for e in s.effects:
         without = sr.without(s, e)
         d_bic = full - chi2(without) + (s.k - without.k) * np.log(n)
-        out[e] = float(1.0 / (1.0 + np.exp(np.clip(d_bic / 2, -700, 700))))
+        out[e] = float(expit(-d_bic / 2))
     return out
 
 
@@ -1305,10 +1308,7 @@ def _rival(sr: _Searcher, s: SetFit, effect: str) -> RivalFit | None:
         ]
         free = [*others.free, *names]
         f = sr.fit(model, starts, free, sr.masks, POLISH_STEPS)
-        implausible = any(
-            not lo <= f.values[n] <= hi for n, (lo, hi) in rival.plausible.items()
-        ) or any(n in names for n in f.at_bound)
-        if implausible:
+        if any(_outside_plausible(rival, f, n) or _pinned(rival, f, n) for n in names):
             continue
         r = normalised_residuals(sr.evidence, evaluate(model, sr.evidence, f.values))
         score = sum(v / c[q] for q, v in _chi2_by_quantity(r, sr.masks).items())
