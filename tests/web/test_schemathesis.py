@@ -208,6 +208,14 @@ def test_stateful_links_reach_calibrate_diagnose_and_jobs(tmp_path):
     # Without a token: a negative case missing its Authorization header would be made valid by
     # a header added here (the seeded phase and tests/web/test_auth.py cover the token).
     client = _served(tmp_path, token=None)
+    # A project the state machine cannot reach (its id is in no answer it sees) holds the demo
+    # datasets, so their DELETE answers 409 and the ids of every demo answer stay live. Without
+    # it, a scenario that deletes the demo apparent mass turns the links of every earlier demo
+    # answer into 404s; a fresh-clone CI run deleted it 350 times and never reached a 2xx of
+    # diagnose or the hand calibration in 45 runs. Uploaded datasets stay deletable.
+    demo = {q: d["id"] for q, d in client.post("/api/datasets/demo").json()["datasets"].items()}
+    keeper = client.post("/api/projects", json={"name": "keeps the demo data", "datasets": demo})
+    assert keeper.status_code == 201, keeper.text
     counts: dict[str, Counter] = defaultdict(Counter)
     try:
         loaded = schemathesis.openapi.from_asgi("/openapi.json", client.app)
