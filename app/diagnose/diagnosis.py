@@ -511,6 +511,8 @@ def diagnose(
                 sets = [(w, s) for s, w in result.probability.items() if rival in s]
                 alternatives += _alternatives(result, [max(sets)[1]] if sets else [])
         undecided = _rivalled(result, limitations) or undecided
+        for e, reason in result.replaced.items():
+            limitations.append(f"{e}: {reason}.")
         ci95 = chosen.ci95() if result.order else {}
         for e in result.order:
             module = extensions.get(e)

@@ -51,7 +51,15 @@ c. *held-out evidence*: two-fold cross-validation over interleaved 1/6-octave ba
    against it: the held-out chi-square may not rise by more than `CV_TOLERANCE` noise standard
    deviations;
 d. *no quantity worse*: the set may not fit a supplied quantity worse than the calibrated base
-   beyond noise (more than ``3 sqrt(2 n_q)`` in chi-square) where the null does not.
+   beyond noise (more than ``3 sqrt(2 n_q)`` in chi-square) where the null does not; nor may
+   a hand or glove effect fit the measurement of its part (`THROUGH`) worse than the set
+   without it by more than ``k + 3 sqrt(2 k)`` for its ``k`` parameters;
+e. *through its part*: a transmissibility band counts for ``e`` (in a) only as far as its
+   place in the chain can cause it (`_Searcher.through_share`): for a hand or glove effect the
+   Shapley share of its part in what the measured hand and glove, substituted in the set
+   without ``e``, remove; for a coupling, fixture or sensor effect the share left with both
+   substituted (the mechanical-impedance model); the rest counts as carried by the refitted
+   base.
 
 A refused effect is removed, the set refitted and checked again.
 
@@ -72,7 +80,9 @@ stand in for it: a glove compressed harder in the transmissibility test, and a h
 harder there) is weighed against the best plausible one fitted in its place (`_rival`): its
 probability is at most ``1 / (1 + exp(delta_BIC / 2))``, at least 1/2, and a rival better by
 more than `BIC_MARGIN` removes it (what it explained then stays unexplained: no candidate
-names the rival).
+names the rival); a rival that ``replaces`` some of the effect's parameters only (one channel)
+is fitted in their place with the rest kept, and one better by the margin fixes those at their
+null instead.
 """
 
 from __future__ import annotations
@@ -98,7 +108,7 @@ from app.calibrate import (
     summarise,
 )
 from app.calibrate import Search as Found
-from app.physics import Model
+from app.physics import Model, interpolate
 
 from . import extensions
 from .evidence import MODEL_FUNCTIONS, Evidence, evaluate, normalised_residuals
@@ -122,6 +132,9 @@ __all__ = [
 
 #: An effect must lower the BIC by more than this ("very strong" evidence, Kass & Raftery).
 BIC_MARGIN = 10.0
+#: The measurement of the part through which an effect of a stage changes the
+#: transmissibility (`_Searcher.through_share`).
+THROUGH = {"hand": "apparent_mass", "glove": "dynamic_stiffness"}
 #: Frequencies per quantity (log-spaced) in the fits.
 FIT_POINTS = 100
 #: Most effects in one explanation.
@@ -264,11 +277,15 @@ class RivalFit:
         The effect's probability against the rival, ``1 / (1 + exp(delta_bic / 2))``.
     cap : float
         The largest probability the effect may state: `probability`, at least 1/2.
+    replaced : tuple of str
+        The effect's parameters the rival took the place of, when not the whole effect (its
+        ``replaces``, while other parameters of the effect stay free).
     """
 
     rival: extensions.Rival
     values: dict
     delta_bic: float
+    replaced: tuple[str, ...] = ()
 
     @property
     def probability(self) -> float:
@@ -323,7 +340,11 @@ class Search:
         the chosen set leaves unexplained (`_support`); empty when it leaves none.
     rivals : dict
         ``{effect: RivalFit}`` of each chosen effect whose extension names rivals (a rival
-        better by more than `BIC_MARGIN` removed the effect instead).
+        better by more than `BIC_MARGIN` removed the effect instead, or, when it replaces
+        some of the effect's parameters only, fixed those at their null).
+    replaced : dict
+        ``{effect: reason}`` of each chosen effect some of whose parameters a rival fixed at
+        their null.
     """
 
     null: SetFit
@@ -340,6 +361,7 @@ class Search:
     dispersion: dict = field(default_factory=dict)
     support: dict = field(default_factory=dict)
     rivals: dict = field(default_factory=dict)
+    replaced: dict = field(default_factory=dict)
 
     def delta_bic(self, effects: tuple[str, ...]) -> float:
         """Return the BIC of a fitted set minus the null's, with the weights' dispersions."""
@@ -487,6 +509,8 @@ class _Searcher:
         # the fits see the masked frequencies only
         self.evidence = subsample(evidence, self.full_masks)
         self.masks = self.evidence.keep
+        #: Every supplied frequency [Hz], sorted (what an ``admissible`` check judges on).
+        self.freq_hz = np.unique(np.concatenate([sp.freq_hz for sp in evidence.spectra.values()]))
         self.folds = _folds(self.evidence, self.masks)
         self.modules = {m.name: m for m in modules}
         self.free_base = base_free(evidence)
@@ -764,6 +788,16 @@ class _Searcher:
                     out.append(sub)
         return out
 
+    def at_null(self, s: SetFit, effect: str, names) -> SetFit:
+        """Return set `s` refitted with parameters `names` of `effect` fixed at their null
+        (stored as the set's fit)."""
+        null = extensions.null(self.modules[effect])
+        start = dict(s.values, **{n: null[n] for n in names})
+        free = [n for n in s.free if n not in names]
+        f = self.fit(s.model, [start], free, self.masks, POLISH_STEPS)
+        self.fits[s.effects] = self._set_fit(s.effects, s.model, f, free, [*s.fixed, *names])
+        return self.fits[s.effects]
+
     def without(self, s: SetFit, effect: str) -> SetFit:
         """Return the fit of set `s` without `effect` (fitted from `s` when not yet fitted)."""
         return self.fit_set(tuple(e for e in s.effects if e != effect), s, POLISH_STEPS)
@@ -799,8 +833,8 @@ class _Searcher:
 
         A fitted value outside the extension's ``plausible`` range; a mass, delay or shape
         parameter pinned at a bound away from its null (a stiffness or damping may run to a
-        bound: a rigid or undamped limit is physical); a glove with negative storage or loss
-        stiffness.
+        bound: a rigid or undamped limit is physical); a fit the extension's ``admissible``
+        refuses; a glove with negative storage or loss stiffness.
         """
         for e in effects:
             module = self.modules[e]
@@ -829,6 +863,11 @@ class _Searcher:
                     reason = "" if name in idle else rule(module, f, name)
                     if reason:
                         return f"{e}: {reason}"
+            admissible = getattr(module, "admissible", None)
+            if admissible is not None:
+                reason = admissible(model, self.freq_hz, f.values)
+                if reason:
+                    return f"{e}: {reason}"
             if module.applies_to == "glove":
                 s = self.evidence.spectra.get("dynamic_stiffness")
                 grid = s.freq_hz if s is not None else np.geomspace(10.0, 1000.0, 50)
@@ -922,6 +961,80 @@ class _Searcher:
                 )
         return ""
 
+    def through_share(self, effect: str, without: SetFit, m: Mismatch) -> float:
+        """Return the share of transmissibility band `m`'s excess chi-square in `without` that
+        the effect's place in the chain can explain; 1 when that cannot be told.
+
+        ``TR = K_g / (K_g + S_hand)`` (the mechanical-impedance form): a hand effect changes
+        the transmissibility only through the hand's driving-point stiffness ``S_hand``, which
+        the apparent mass measures, and a glove effect only through the glove law, which the
+        dynamic stiffness measures (`THROUGH`); a coupling, fixture or sensor effect acts
+        between the tests, where neither measurement reaches. The band's excess is
+        recomputed with the measured part(s) in place of the modelled ones in `without`
+        (``S_hand / K_g = 1/TR - 1`` scaled by ``rho``, the measured over the modelled
+        apparent mass, and by ``1/rho`` of the stiffness). With both measured, what is left
+        with both in place is the coupling's share, and the rest is split between hand and
+        glove by their Shapley values (the mean of what each part's substitution removes with
+        the other part modelled and with it measured: a refitted base spreads one part's
+        misfit over both); with one measured, that part's share is what its substitution
+        removes. An effect that removes more of a band than its share bends its part, within
+        the noise of its own measurement, to stand in for other physics. Chi-square in the
+        band with the transmissibility's noise plus the substituted measurements' propagated
+        (``|1 - TR|``), each prediction's excess over what its noise alone gives.
+        """
+        ev = self.evidence
+        if m.quantity != "transmissibility":
+            return 1.0
+        direct = THROUGH.get(self.modules[effect].stage)
+        parts = [q for q in ("apparent_mass", "dynamic_stiffness") if q in ev.spectra]
+        if direct not in parts and (direct or len(parts) < 2):
+            return 1.0
+        tr = ev.spectra["transmissibility"]
+        f = tr.freq_hz
+        sel = self.masks["transmissibility"] & (f >= m.f_low_hz) & (f <= m.f_high_hz)
+        for q in parts:
+            sel &= (f >= ev.spectra[q].freq_hz[0]) & (f <= ev.spectra[q].freq_hz[-1])
+        if sel.sum() < 2:
+            return 1.0
+        f = f[sel]
+        modelled = MODEL_FUNCTIONS["transmissibility"](without.model, f, without.values)
+        scale, var_part = {}, {}
+        for q in parts:
+            rho = interpolate(ev.spectra[q], f).values / MODEL_FUNCTIONS[q](
+                without.model, f, without.values
+            )
+            scale[q] = rho if q == "apparent_mass" else 1 / rho
+            x, noise = np.log(ev.spectra[q].freq_hz), ev.noise[q]
+            var_part[q] = np.interp(np.log(f), x, noise.magnitude**2 + noise.phase**2)
+        noise_tr = ev.noise["transmissibility"]
+        var_tr = noise_tr.magnitude[sel] ** 2 + noise_tr.phase[sel] ** 2
+        all_in = 1 / (1 + (1 / modelled - 1) * np.prod(list(scale.values()), axis=0))
+        # one variance for every prediction (that of the most substituted), so they compare
+        var = var_tr + np.abs(1 - all_in) ** 2 * sum(var_part.values())
+        measured = tr.values[sel]
+
+        def excess(substituted) -> float:
+            """Chi-square of the prediction with `substituted` measured, minus its noise's."""
+            ratio = (1 / modelled - 1) * np.prod([scale[q] for q in substituted], axis=0)
+            predicted = 1 / (1 + ratio)
+            noise = var_tr + np.abs(1 - predicted) ** 2 * sum(var_part[q] for q in substituted)
+            return float(np.sum((np.abs(np.log(predicted / measured)) ** 2 - noise) / var))
+
+        e0 = excess(())
+        if e0 <= 0:
+            return 1.0
+        if len(parts) == 1:
+            removed = 1.0 - float(np.clip(excess(parts) / e0, 0.0, 1.0))
+            return removed if direct else 1.0
+        hand, glove = ("apparent_mass",), ("dynamic_stiffness",)
+        e_h, e_g, e_both = excess(hand), excess(glove), max(excess(parts), 0.0)
+        coupling = min(e_both / e0, 1.0)
+        if not direct:
+            return coupling
+        e_own, e_other = (e_h, e_g) if direct == "apparent_mass" else (e_g, e_h)
+        shapley = 0.5 * ((e0 - e_own) + (e_other - e_both))
+        return float(np.clip(shapley / e0, 0.0, 1.0 - coupling))
+
     def _beyond_noise(self, s: SetFit, quantity: str) -> bool:
         """Return whether `s` misses `quantity` beyond its noise (its chi-square above
         ``n_q + 3 sqrt(2 n_q)``, ``n_q`` its fitted real residuals)."""
@@ -979,13 +1092,17 @@ class _Searcher:
         for m, r in self.reductions(without, s):
             if m.quantity not in missed and not (m.quantity in sig and in_signature(m)):
                 if m.quantity in told:
-                    inside += r * m.significance**2
+                    share = self.through_share(effect, without, m)
+                    inside += share * r * m.significance**2
                 continue
             weight = r * m.significance**2
             if m.quantity not in sig or (in_signature(m) and not in_band(m)):
                 foreign += weight  # carried by the refitted base elsewhere
             elif in_signature(m):
-                inside += weight
+                # a transmissibility band counts only as far as the effect's part causes it
+                share = self.through_share(effect, without, m)
+                inside += share * weight
+                foreign += (1 - share) * weight
             else:
                 wrong_part += weight
         if (
@@ -1012,6 +1129,18 @@ class _Searcher:
         reason = self.slope_reason(effect, s)
         if reason:
             return reason
+        direct = THROUGH.get(module.stage)
+        if direct in s.chi2_by_quantity:
+            # the measurement of the part it changes: the part made truer fits it no worse, but
+            # for what fitting k more parameters moves (chi-square k, 3 sd above)
+            k = s.k - without.k
+            worse = s.chi2_by_quantity[direct] - without.chi2_by_quantity[direct]
+            if worse > k + 3 * np.sqrt(2 * k):
+                return (
+                    f"with it the {direct.replace('_', ' ')}, the measurement of the part it "
+                    f"changes, is fitted worse than without it (chi-square up by {worse:.0f}): "
+                    "it bends that part away from its measurement to absorb mismatches elsewhere"
+                )
         rise = self.held_out(s) - self.held_out(without)
         n_test = sum(self.n_by_quantity.values())
         if rise > CV_TOLERANCE * np.sqrt(2 * n_test):
@@ -1129,12 +1258,20 @@ def search(
             current = sr.without(current, bad[0])
         rejected = {e: r for e, r in rejected.items() if e not in current.effects}
     report(0.88, "fitting the rivals of the chosen effects")
-    rivals = {}
+    rivals, replaced = {}, {}
     for e in current.effects:
         fit = _rival(sr, current, e)
         if fit is None:
             continue
-        if fit.delta_bic > BIC_MARGIN:  # the rival, not the effect: no set holding it counts
+        if fit.delta_bic > BIC_MARGIN and fit.replaced:
+            # the rival, not those parameters: they are fixed at their null, the rest kept
+            replaced[e] = (
+                f"{', '.join(fit.replaced)} fixed at the null: {fit.rival.describe(fit.values)} "
+                f"describes the data better (BIC lower by {fit.delta_bic:.0f}); no candidate "
+                f"describes {fit.rival.title}"
+            )
+            current = sr.at_null(current, e, fit.replaced)
+        elif fit.delta_bic > BIC_MARGIN:  # the rival, not the effect: no set holding it counts
             rejected[e] = (
                 f"{fit.rival.describe(fit.values)} describes the data better (BIC lower by "
                 f"{fit.delta_bic:.0f}): no candidate describes {fit.rival.title}, and {e} "
@@ -1176,6 +1313,7 @@ def search(
         dispersion=dispersion,
         support=support,
         rivals={e: f for e, f in rivals.items() if e in current.effects},
+        replaced={e: r for e, r in replaced.items() if e in current.effects},
     )
 
 
@@ -1284,11 +1422,13 @@ def _support(sr: _Searcher, s: SetFit, c: dict) -> dict[str, float]:
 def _rival(sr: _Searcher, s: SetFit, effect: str) -> RivalFit | None:
     """Return the best plausible rival of `effect` fitted in its place in `s`, or None.
 
-    Each rival of the effect's extension is added to the set without the effect and fitted
-    (the set's free parameters and the rival's) from that set's fit with the rival's grid,
-    and from `s`'s own fit with the rival at its null; BIC with the dispersions of `s` (as
-    in `bic_difference`). A rival fitted outside its plausible range, or pinned at a bound,
-    does not count.
+    Each rival of the effect's extension is added to the set without the effect (or, for a
+    rival that ``replaces`` some of its parameters while others stay free, to the set with
+    those at their null) and fitted (that set's free parameters and the rival's) from its fit
+    with the rival's grid, and from `s`'s own fit with the rival at its null; BIC with the
+    dispersions of `s` (as in `bic_difference`). A rival fitted outside its plausible range,
+    pinned at a bound, or not physical (its ``admissible``), does not count; nor does one
+    whose parameters to replace are not free in `s`.
     """
     rivals = getattr(sr.modules[effect], "rivals", ())
     if not rivals:
@@ -1296,23 +1436,39 @@ def _rival(sr: _Searcher, s: SetFit, effect: str) -> RivalFit | None:
     others = sr.without(s, effect)
     ln_n, c = np.log(s.n), s.dispersion
     bic = s.scaled_chi2(c) + s.k * ln_n
+    own = set(sr.modules[effect].PARAMETERS)
     best = None
     for rival in rivals:
-        model = rival.apply(others.model)
+        replaced = tuple(n for n in rival.replaces if n in s.free)
+        if rival.replaces and not replaced:
+            continue
+        rest = [n for n in s.free if n not in replaced]
+        if replaced and own & set(rest):  # in place of those parameters, the rest kept
+            null_part = {n: extensions.null(sr.modules[effect])[n] for n in replaced}
+            model = rival.apply(s.model)
+            values, free = dict(s.values, **null_part), rest
+        else:
+            replaced, null_part = (), {}
+            model = rival.apply(others.model)
+            values, free = others.values, list(others.free)
         names = list(rival.PARAMETERS)
         null = rival.PARAMETERS.defaults()
-        base = {n: v for n, v in s.values.items() if n in others.model.params}
-        starts = [dict(base, **null)] + [
-            dict(others.values, **dict(zip(rival.grid, point, strict=True)))
+        base = {n: v for n, v in s.values.items() if n in model.params}
+        starts = [dict(base, **null_part, **null)] + [
+            dict(values, **dict(zip(rival.grid, point, strict=True)))
             for point in itertools.product(*rival.grid.values())
         ]
-        free = [*others.free, *names]
+        free = [*free, *names]
         f = sr.fit(model, starts, free, sr.masks, POLISH_STEPS)
         if any(_outside_plausible(rival, f, n) or _pinned(rival, f, n) for n in names):
             continue
+        if rival.admissible is not None and rival.admissible(model, sr.freq_hz, f.values):
+            continue
         r = normalised_residuals(sr.evidence, evaluate(model, sr.evidence, f.values))
         score = sum(v / c[q] for q, v in _chi2_by_quantity(r, sr.masks).items())
-        fit = RivalFit(rival, {n: f.values[n] for n in names}, bic - score - len(free) * ln_n)
+        fit = RivalFit(
+            rival, {n: f.values[n] for n in names}, bic - score - len(free) * ln_n, replaced
+        )
         if best is None or fit.delta_bic > best.delta_bic:
             best = fit
     return best

@@ -455,7 +455,10 @@ def test_a_rival_at_its_null_is_the_base_and_away_from_it_changes_its_stage_only
     assert isinstance(rival, extensions.Rival) and rival.title and rival.advice
     assert rival.name not in {m.name for m in MODULES}, "a rival is not a candidate"
     ext = rival.apply(BASE)
-    away = {n: float(np.sqrt(lo * hi)) * 1.3 for n, (lo, hi) in rival.plausible.items()}
+    away = {  # inside the plausible range, away from the null (a range may hold 0)
+        n: float(np.sqrt(lo * hi)) * 1.3 if lo > 0 else 0.5 * hi
+        for n, (lo, hi) in rival.plausible.items()
+    }
     for quantity, func in FUNCS.items():
         np.testing.assert_allclose(func(ext, FREQ_HZ), func(BASE, FREQ_HZ), rtol=1e-12)
         changed = not np.allclose(func(ext, FREQ_HZ, away), func(BASE, FREQ_HZ), rtol=1e-6)

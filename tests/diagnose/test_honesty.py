@@ -1,5 +1,7 @@
 """The diagnosis's honesty rules: a delay must be a delay, probabilities under misspecification."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -9,8 +11,10 @@ from app.diagnose.diagnosis import EXPLAINED_PROBABILITY, _calibrate_base
 from app.diagnose.evidence import evaluate, gather, normalised_residuals
 from app.diagnose.locate import locate
 from app.diagnose.search import (
+    BIC_MARGIN,
     RHO_MAX,
     START_STEPS,
+    _rival,
     _Searcher,
     _slopes_agree,
     _unknown_chi2,
@@ -19,7 +23,7 @@ from app.diagnose.search import (
 )
 from app.physics import ParameterTable, paper_model
 from app.synthetic import make_dataset
-from tests.diagnose.test_diagnosis import noisy, spectra
+from tests.diagnose.test_diagnosis import F_TR, noisy, spectra
 
 
 def _searcher(data):
@@ -284,6 +288,11 @@ STAND_INS = [
     # signature is the apparent mass's phase
     (("sweep", 3, 424245), "palm adapter 0.6 g", "sensor_delay",
      ["not the kind it can cause", "apparent_mass phase)"]),
+    # a three-branch Prony foam that the fractional glove law fits only in part: a tissue layer
+    # took up the rest of the transmissibility by bending the hand away from the measured
+    # apparent mass (chi-square up by 22 for 3 parameters), which a truer hand would not do
+    (("single", 10, 11), "Prony-series foam", "tissue_layer",
+     ["apparent mass, the measurement of the part it changes, is fitted worse"]),
 ]  # fmt: skip
 
 
@@ -327,3 +336,144 @@ def test_effects_supported_away_from_what_stays_unexplained_keep_their_weight():
     assert {e.effect for e in result.left_out} == {"tissue_layer", "glove_preload"}
     assert result.unexplained
     assert min(e.probability for e in result.left_out) > 0.95
+
+
+def _tr_bands(sr, s, inside=True):
+    """Return the significant transmissibility bands of `s` that start inside (or beyond) the
+    band the apparent mass and the stiffness were measured in."""
+    top = min(sr.evidence.spectra[q].freq_hz[-1] for q in ("apparent_mass", "dynamic_stiffness"))
+    return [
+        m
+        for m in s.remaining
+        if m.quantity == "transmissibility" and m.significance > 8 and (m.f_low_hz < top) == inside
+    ]
+
+
+@pytest.mark.slow
+def test_a_transmissibility_band_counts_for_the_part_whose_measurement_removes_it():
+    # a viscoelastic glove (fractional term of 3 kN/m, order 0.3) seen in all three tests:
+    # the base's transmissibility bands are the glove's. With the measured stiffness in place
+    # of the modelled glove they go; with the measured apparent mass in place of the modelled
+    # hand they stay; with both measured (the impedance model) nothing is left for the coupling
+    truth = extensions.get("glove_viscoelasticity").apply(paper_model())
+    data = noisy(spectra(truth, {"k_frac": 3000.0, "beta_frac": 0.3}), 3)
+    sr, null = _searcher(data)
+    tr = _tr_bands(sr, null)
+    assert tr, null.remaining
+    for m in tr:
+        assert sr.through_share("glove_viscoelasticity", null, m) > 0.8, m
+        assert sr.through_share("tissue_layer", null, m) < 0.2, m
+        assert sr.through_share("interface_mass", null, m) < 0.2, m
+    # a band above the apparent mass's and the stiffness's range cannot be judged
+    beyond = _tr_bands(sr, null, inside=False)
+    assert beyond and all(sr.through_share("tissue_layer", null, m) == 1.0 for m in beyond)
+    # bands of the directly measured quantities are not judged
+    ks = next(m for m in null.remaining if m.quantity == "dynamic_stiffness")
+    assert sr.through_share("tissue_layer", null, ks) == 1.0
+
+
+@pytest.mark.slow
+def test_a_coupling_mass_keeps_the_transmissibility_bands_no_measured_part_removes():
+    # a 10 g mass between glove and palm: the impedance model (both parts measured) misses the
+    # transmissibility as the base does, so its bands are the coupling's and no part's
+    truth = extensions.get("interface_mass").apply(paper_model())
+    data = noisy(spectra(truth, {"m_i": 0.010}), 4)
+    sr, null = _searcher(data)
+    tr = _tr_bands(sr, null)
+    assert tr, null.remaining
+    for m in tr:
+        assert sr.through_share("interface_mass", null, m) > 0.8, m
+        assert sr.through_share("tissue_layer", null, m) < 0.2, m
+
+
+def test_a_glove_law_rival_must_be_passive():
+    # the rival of an uncancelled stiffness-rig mass: K_g + mu omega^2 in the glove law; a
+    # storage stiffness falling with frequency is inertia, not a material (each relaxation of a
+    # passive material raises it)
+    module = extensions.get("uncancelled_mass")
+    (rival,) = module.rivals
+    model = rival.apply(paper_model())
+    f = np.linspace(10.0, 400.0, 60)
+    assert rival.admissible(model, f, {"mu_glove": 0.002}) == ""
+    assert "falls" in rival.admissible(model, f, {"mu_glove": -0.002})
+
+
+@pytest.mark.slow
+def test_an_over_cancelled_stiffness_rig_is_not_told_from_a_glove_relaxing_above_the_band():
+    # a Prony foam with branches relaxing at 355-512 Hz, no transmissibility: its stiffness
+    # rises as omega^2 below them, as a stiffness rig over-cancelled by 0.2 g would; without a
+    # transmissibility (where the glove acts and the rig's mass does not) they are the same data
+    record, data = build_case("subsets", 10, 424252)
+    assert "Prony-series foam" in record["description"] and "transmissibility" not in data
+    result = diagnose(data)
+    named = {e.effect: e.probability for e in result.left_out}
+    assert named.get("uncancelled_mass", 0.0) <= 0.5 + 1e-6
+    assert result.verdict != "explained"
+    assert any(
+        "cannot tell uncancelled_mass from a glove law with an omega^2 term" in n
+        for n in result.limitations
+    )
+
+
+def _maxwell_glove(model, k_mx: float, f_mx_hz: float):
+    """`model` whose glove law has a Maxwell branch ``k i w tau / (1 + i w tau)`` (a relaxation
+    at `f_mx_hz`): not the form of any candidate or rival."""
+    table = ParameterTable([])
+
+    def transform(omega, k_g, p):
+        wt = 1j * omega / (2 * np.pi * f_mx_hz)
+        return k_g + k_mx * wt / (1 + wt)
+
+    return model.vary("maxwell_test", table, "glove", transform)
+
+
+@pytest.mark.slow
+def test_a_rival_of_one_channel_takes_that_channel_only():
+    # 8 g left in the apparent-mass rig and a glove relaxing at 1.5 kHz, above the stiffness
+    # test's band: the fixture-mass set fits the relaxation's flank with an over-cancelled
+    # stiffness rig (m_uk < 0). Its rival, a glove law with an omega^2 term, stands in for
+    # m_uk alone: fitted in its place with m_ua kept it fits better (the transmissibility sees
+    # the glove's stiffening, and a fixture mass of the stiffness rig is not there)
+    truth = _maxwell_glove(extensions.get("uncancelled_mass").apply(paper_model()), 6000, 1500)
+    sr, null = _searcher(noisy(spectra(truth, {"m_ua": 0.008}), 5))
+    s = sr.polish(sr.fit_set(("uncancelled_mass",), null, START_STEPS))
+    assert {"m_ua", "m_uk"} <= set(s.free) and s.values["m_uk"] < 0, s.values
+    module = extensions.get("uncancelled_mass")
+    partial = _rival(sr, s, "uncancelled_mass")
+    assert partial.replaced == ("m_uk",)
+    assert partial.delta_bic > BIC_MARGIN, partial
+    whole = dataclasses.replace(module.rivals[0], replaces=())
+    module.rivals, kept = (whole,), module.rivals
+    try:
+        entire = _rival(sr, s, "uncancelled_mass")
+    finally:
+        module.rivals = kept
+    # fitted in place of the whole effect, it must take the 8 g too: it runs outside its
+    # plausible range (or falls with frequency), and does not count
+    assert entire is None, entire
+
+
+def test_a_tissue_layer_mode_must_be_damped_as_tissue_is():
+    # the layer mass between its two layers, the palm side held: damping ratio
+    # (eta c1 / q + c1 / (1 - q)) / (2 sqrt((k1 / q + k1 / (1 - q)) m)); an undamped outer layer
+    # is tissue while the inner one damps the mode, a mode damped by neither is not
+    module = extensions.get("tissue_layer")
+    model = module.apply(paper_model())
+    layer = {"m_layer": 0.007, "q_layer": 0.1, "eta_layer": 0.001, "k1": 1700.0}
+    zeta = (0.001 * 8.0 / 0.1 + 8.0 / 0.9) / (2 * np.sqrt((1700 / 0.1 + 1700 / 0.9) * 0.007))
+    assert zeta == pytest.approx(0.39, abs=0.01)
+    assert module.admissible(model, F_TR, {**layer, "c1": 8.0}) == ""
+    assert "damping ratio" in module.admissible(model, F_TR, {**layer, "c1": 0.5})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", [("single", 9, 10), ("single", 9, 12)])
+def test_hysteretic_tissue_layers_are_named_with_an_undamped_outer_layer(case):
+    # two hysteretic layers (loss factors 0.16-0.55): at a few hundred Hz their damping is far
+    # below a viscous layer's, and the candidate's outer layer runs to its undamped bound while
+    # the inner one damps the layer's mode (damping ratio 0.2-0.4); that is tissue
+    record, data = build_case(*case)
+    assert "hysteretic layers" in record["description"]
+    result = diagnose(data)
+    assert "tissue_layer" in {e.effect for e in result.left_out}, result.rejected
+    assert set(e.effect for e in result.left_out) <= {"tissue_layer"}

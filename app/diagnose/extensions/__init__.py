@@ -29,7 +29,10 @@ Every module in this package (not starting with ``_``) is a candidate. It define
     The model with the effect added: ``model.vary(name, PARAMETERS, stage, transform)``.
 
 Optionally ``plausible = {name: (low, high)}``: the physically plausible range of a fitted
-value, narrower than the fitting bounds; a fit outside it is rejected as implausible.
+value, narrower than the fitting bounds; a fit outside it is rejected as implausible. And
+optionally ``admissible(model, freq_hz, values) -> str``: why a fit (the extended `model`, its
+resolved `values`, on the supplied frequencies [Hz]) is not physical although each value is
+plausible (a property of several parameters together, a tissue mode's damping), or empty.
 
 The stage contract (`app.physics.model`). A model evaluates its variants stage by stage,
 ``hand``, ``glove``, ``coupling``, ``fixture``, ``sensor``, whatever order they were added in,
@@ -110,6 +113,8 @@ from dataclasses import dataclass
 from functools import cache
 from types import ModuleType
 
+import numpy as np
+
 from app.physics import QUANTITIES, STAGES, Model, ParameterTable
 
 __all__ = [
@@ -180,6 +185,13 @@ class Rival:
         ``describe(values) -> str``: the fitted rival in words, for the diagnosis' limitations.
     advice : str
         The measurement that would tell the effect from the rival.
+    replaces : tuple of str
+        The effect's parameters it stands in for (a channel of a channel-wise effect: the
+        stiffness rig's fixture mass, not the apparent-mass rig's); empty: the whole effect.
+    admissible : callable, optional
+        ``admissible(model, freq_hz, values) -> str``: why the fitted rival (`model` with it,
+        fitted `values`, on the supplied frequencies [Hz]) is not physical, or empty; a
+        rival that is not does not count.
     """
 
     name: str
@@ -191,6 +203,8 @@ class Rival:
     transform: Callable
     describe: Callable[[dict], str]
     advice: str
+    replaces: tuple[str, ...] = ()
+    admissible: Callable[[Model, np.ndarray, dict], str] | None = None
 
     def apply(self, model: Model) -> Model:
         """Return `model` with the rival added."""

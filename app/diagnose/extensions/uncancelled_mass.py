@@ -28,6 +28,19 @@ tissue mass ``m_ts + m_ua`` (both make the transmissibility see more mass than t
 mass shows): one cannot be told from the other without an independent tissue mass.
 Null: ``m_ua = m_uk = 0``.
 
+Rival: a glove law with an ``omega^2`` term. In the dynamic stiffness alone ``K - omega^2
+m_uk`` is also a glove whose stiffness differs from the candidate glove laws by ``-omega^2
+m_uk``: with ``m_uk < 0`` the low-frequency flank of a relaxation of the material above the
+measured band (a Maxwell branch ``k_m i omega tau / (1 + i omega tau)`` has the storage part
+``k_m omega^2 tau^2`` there), with ``m_uk > 0`` the glove law bending below a form that does
+not fit it. The glove law acts in the transmissibility too and the fixture mass does not, so
+a transmissibility tells them apart. The rival ``glove_omega2`` is ``K_g + mu omega^2`` in the
+glove law in place of ``m_uk`` (`rivals`), admissible only where the glove's storage
+stiffness ``Re K_g`` does not fall with frequency over the supplied band: a passive
+material's storage modulus is a sum of relaxations, each rising with frequency (Ferry,
+Viscoelastic Properties of Polymers, 3rd ed., 1980, chapter 3), so a stiffness falling as
+``omega^2`` is inertia, not the glove.
+
 Ranges: bounds -100 to +100 g, plausible -50 to +100 g. Handle caps and measuring plates above
 the force sensors weigh from tens of grams to several hundred grams, and a cancellation that is
 wrong by a few per cent of them (a mass not weighed, an accelerometer sensitivity off, the
@@ -47,9 +60,9 @@ import numpy as np
 
 from app.physics import Model, Parameter, ParameterTable
 
-from . import CONTRACT
+from . import CONTRACT, Rival
 
-__all__ = [*CONTRACT, "channel", "plausible"]
+__all__ = [*CONTRACT, "channel", "plausible", "rivals"]
 
 name = "uncancelled_mass"
 title = "Fixture mass left in a measurement (mass cancellation)"
@@ -116,3 +129,50 @@ def transform(quantity: str, omega: np.ndarray, values: np.ndarray, p: dict) -> 
 def apply(model: Model) -> Model:
     """Return `model` whose measured apparent mass and dynamic stiffness carry fixture mass."""
     return model.vary(name, PARAMETERS, stage, transform)
+
+
+def _omega2(omega: np.ndarray, k_g: np.ndarray, p: dict) -> np.ndarray:
+    """Return ``K_g + mu omega^2``: the glove law with an ``omega^2`` storage term."""
+    return k_g + omega**2 * p["mu_glove"]
+
+
+def _describe_omega2(values: dict) -> str:
+    mu = values["mu_glove"]
+    return (
+        f"a glove law whose storage stiffness differs by omega^2 times {1e3 * mu:.3g} g "
+        + (
+            "(the flank of a relaxation of the material above the measured band)"
+            if mu >= 0
+            else "(the glove bending below the fitted law, its stiffness still rising)"
+        )
+    )
+
+
+def _passive(model: Model, freq_hz: np.ndarray, values: dict) -> str:
+    """Return why the glove law of `model` is not passive (its storage stiffness falls)."""
+    storage = model.glove_stiffness(2 * np.pi * freq_hz, model.resolve(values)).real
+    if np.any(np.diff(storage) < -1e-9 * np.abs(storage[:-1])):
+        return "the glove's storage stiffness falls with frequency: inertia, not a material"
+    return ""
+
+
+rivals = (
+    Rival(
+        name="glove_omega2",
+        title="a glove law with an omega^2 term",
+        stage="glove",
+        PARAMETERS=ParameterTable(
+            [Parameter("mu_glove", "kg", 0.0, (-0.1, 0.1), "glove omega^2 storage term", "other")]
+        ),
+        plausible={"mu_glove": (-0.05, 0.05)},
+        grid={"mu_glove": (-0.003, -0.0003, 0.0003, 0.003, 0.02)},
+        transform=_omega2,
+        describe=_describe_omega2,
+        advice=(
+            "Measure the transmissibility with this glove: the glove's stiffness acts there, a "
+            "fixture mass of the stiffness rig does not."
+        ),
+        replaces=("m_uk",),
+        admissible=_passive,
+    ),
+)
