@@ -560,10 +560,23 @@ def test_over_cancelled_mass_is_an_interface_mass_on_a_lighter_tissue():
         )
 
 
+ADMISSIBLE = [m for m in MODULES if hasattr(m, "admissible")] + [
+    r for m in MODULES for r in getattr(m, "rivals", ()) if r.admissible is not None
+]
+
+
+@pytest.mark.parametrize("owner", ADMISSIBLE, ids=lambda x: x.name)
+def test_an_admissibility_check_accepts_the_null(owner):
+    # at its null an extension (or rival) is the base model, which is physical: its
+    # admissibility check must not refuse it, or every set holding it would be implausible
+    model = owner.apply(BASE)
+    assert owner.admissible(model, FREQ_HZ, owner.PARAMETERS.defaults()) == ""
+
+
 @pytest.mark.parametrize("module", MODULES, ids=lambda m: m.name)
 def test_exports_are_the_contract_and_what_the_module_defines(module):
     assert module.__all__[: len(extensions.CONTRACT)] == list(extensions.CONTRACT)
     assert len(set(module.__all__)) == len(module.__all__), "a name exported twice"
     assert [n for n in module.__all__ if not hasattr(module, n)] == []
-    optional = {"plausible", "channel", "depends"}
+    optional = {"plausible", "channel", "depends", "rivals", "admissible"}
     assert {n for n in optional if hasattr(module, n)} <= set(module.__all__)
