@@ -463,7 +463,10 @@ def test_a_tissue_layer_mode_must_be_damped_as_tissue_is():
     zeta = (0.001 * 8.0 / 0.1 + 8.0 / 0.9) / (2 * np.sqrt((1700 / 0.1 + 1700 / 0.9) * 0.007))
     assert zeta == pytest.approx(0.39, abs=0.01)
     assert module.admissible(model, F_TR, {**layer, "c1": 8.0}) == ""
-    assert "damping ratio" in module.admissible(model, F_TR, {**layer, "c1": 0.5})
+    assert "damping ratio" in module.admissible(model, F_TR, {**layer, "c1": 0.5})  # 0.024
+    # damped far beyond critical, the layer's mass moves with the tissue on one side: no
+    # second resonance (an arm's mass fitted as a rigid outer layer and a dashpot, 7x critical)
+    assert "damping ratio" in module.admissible(model, F_TR, {**layer, "c1": 45.0})  # 2.2
 
 
 @pytest.mark.slow
