@@ -33,7 +33,7 @@ from app.physics import Model, common_grid, interpolate
 
 from .evidence import MODEL_FUNCTIONS, Evidence
 
-__all__ = ["Attribution", "attribute"]
+__all__ = ["Attribution", "attribute", "log_noise"]
 
 
 @dataclass(frozen=True)
@@ -58,8 +58,9 @@ class Attribution:
     f_high_hz: float
 
 
-def _log_noise(evidence: Evidence, q: str, f: np.ndarray) -> np.ndarray:
-    """Return the complex log-noise variance of quantity `q` interpolated onto `f`."""
+def log_noise(evidence: Evidence, q: str, f: np.ndarray) -> np.ndarray:
+    """Return the complex log-noise variance of quantity `q` (``sd(ln|.|)^2 + sd(phase)^2``)
+    interpolated onto `f` [Hz] in log frequency."""
     s, n = evidence.spectra[q], evidence.noise[q]
     x = np.log(s.freq_hz)
     return np.interp(np.log(f), x, n.magnitude**2 + n.phase**2)
@@ -95,7 +96,7 @@ def attribute(
     m_mod = MODEL_FUNCTIONS["apparent_mass"](model, f, params)
     k_mod = MODEL_FUNCTIONS["dynamic_stiffness"](model, f, params)
     m_meas = k_meas = None
-    variance = _log_noise(evidence, "transmissibility", f)
+    variance = log_noise(evidence, "transmissibility", f)
     predictions = {"model": MODEL_FUNCTIONS["transmissibility"](model, f, params)}
     if "apparent_mass" in evidence.spectra:
         m_meas = interpolate(evidence.spectra["apparent_mass"], f).values
@@ -109,7 +110,7 @@ def attribute(
     last = list(predictions.values())[-1]
     for q in ("apparent_mass", "dynamic_stiffness"):
         if q in evidence.spectra:
-            variance = variance + np.abs(1 - last) ** 2 * _log_noise(evidence, q, f)
+            variance = variance + np.abs(1 - last) ** 2 * log_noise(evidence, q, f)
     tr_meas = interpolate(tr, f).values
     excess = {}
     for key, pred in predictions.items():

@@ -111,6 +111,7 @@ from app.calibrate import Search as Found
 from app.physics import Model, interpolate
 
 from . import extensions
+from .attribute import log_noise
 from .evidence import MODEL_FUNCTIONS, Evidence, evaluate, normalised_residuals
 from .locate import Mismatch, bands, locate
 from .noise import FLOOR_MAGNITUDE, FLOOR_PHASE
@@ -998,34 +999,37 @@ class _Searcher:
             return 1.0
         f = f[sel]
         modelled = MODEL_FUNCTIONS["transmissibility"](without.model, f, without.values)
-        scale, var_part = {}, {}
+        scale = {}
         for q in parts:
             rho = interpolate(ev.spectra[q], f).values / MODEL_FUNCTIONS[q](
                 without.model, f, without.values
             )
             scale[q] = rho if q == "apparent_mass" else 1 / rho
-            x, noise = np.log(ev.spectra[q].freq_hz), ev.noise[q]
-            var_part[q] = np.interp(np.log(f), x, noise.magnitude**2 + noise.phase**2)
-        noise_tr = ev.noise["transmissibility"]
-        var_tr = noise_tr.magnitude[sel] ** 2 + noise_tr.phase[sel] ** 2
-        all_in = 1 / (1 + (1 / modelled - 1) * np.prod(list(scale.values()), axis=0))
-        # one variance for every prediction (that of the most substituted), so they compare
-        var = var_tr + np.abs(1 - all_in) ** 2 * sum(var_part.values())
+        var_tr = log_noise(ev, "transmissibility", f)
+        var_part = {q: log_noise(ev, q, f) for q in parts}
         measured = tr.values[sel]
+
+        def predicted(substituted) -> np.ndarray:
+            ratio = (1 / modelled - 1) * np.prod([scale[q] for q in substituted], axis=0)
+            return 1 / (1 + ratio)
+
+        def noise(substituted) -> np.ndarray:
+            tr_sub = predicted(substituted)
+            return var_tr + np.abs(1 - tr_sub) ** 2 * sum(var_part[q] for q in substituted)
+
+        # one variance for every prediction (that of the most substituted), so they compare
+        var = noise(parts)
 
         def excess(substituted) -> float:
             """Chi-square of the prediction with `substituted` measured, minus its noise's."""
-            ratio = (1 / modelled - 1) * np.prod([scale[q] for q in substituted], axis=0)
-            predicted = 1 / (1 + ratio)
-            noise = var_tr + np.abs(1 - predicted) ** 2 * sum(var_part[q] for q in substituted)
-            return float(np.sum((np.abs(np.log(predicted / measured)) ** 2 - noise) / var))
+            r2 = np.abs(np.log(predicted(substituted) / measured)) ** 2
+            return float(np.sum((r2 - noise(substituted)) / var))
 
         e0 = excess(())
         if e0 <= 0:
             return 1.0
-        if len(parts) == 1:
-            removed = 1.0 - float(np.clip(excess(parts) / e0, 0.0, 1.0))
-            return removed if direct else 1.0
+        if len(parts) == 1:  # then it is the effect's own part (a coupling needs both)
+            return 1.0 - float(np.clip(excess(parts) / e0, 0.0, 1.0))
         hand, glove = ("apparent_mass",), ("dynamic_stiffness",)
         e_h, e_g, e_both = excess(hand), excess(glove), max(excess(parts), 0.0)
         coupling = min(e_both / e0, 1.0)

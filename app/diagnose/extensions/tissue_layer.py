@@ -97,6 +97,7 @@ def admissible(model: Model, freq_hz, values: dict) -> str:
         return f"its mode's damping ratio {zeta:.3g} is outside the {lo:g}-{hi:g} of soft tissue"
     return ""
 
+
 _HAND = (("apparent_mass",), ("dynamic_stiffness", "transmissibility"))
 requires = {"m_layer": _HAND, "q_layer": _HAND, "eta_layer": _HAND}
 

@@ -138,13 +138,10 @@ def _omega2(omega: np.ndarray, k_g: np.ndarray, p: dict) -> np.ndarray:
 
 def _describe_omega2(values: dict) -> str:
     mu = values["mu_glove"]
-    return (
-        f"a glove law whose storage stiffness differs by omega^2 times {1e3 * mu:.3g} g "
-        + (
-            "(the flank of a relaxation of the material above the measured band)"
-            if mu >= 0
-            else "(the glove bending below the fitted law, its stiffness still rising)"
-        )
+    return f"a glove law whose storage stiffness differs by omega^2 times {1e3 * mu:.3g} g " + (
+        "(the flank of a relaxation of the material above the measured band)"
+        if mu >= 0
+        else "(the glove bending below the fitted law, its stiffness still rising)"
     )
 
 
