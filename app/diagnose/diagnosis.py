@@ -360,6 +360,16 @@ def _undecided(result: Search, limitations: list[str]) -> bool:
             f"With probability {unknown:.2f} the data hold physics outside the candidates "
             "(the mismatches are as well described without the effects that would remove them)."
         )
+    implausible = sorted(result.implausible.items(), key=lambda item: -item[1])
+    if sum(w for _, w in implausible) > doubt:
+        limitations.append(
+            "Fits refused as implausible describe the data better: "
+            + "; ".join(
+                f"{' + '.join(e)} (weight {w:.2f}; {result.fits[e].reason})"
+                for e, w in implausible[:3]
+            )
+            + ". Physics of that form may be present at values no candidate may take."
+        )
     if rivals > doubt:
         limitations.append(
             f"Explanations naming other physics weigh {rivals:.2f} in all (see the alternatives)."

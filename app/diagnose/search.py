@@ -90,7 +90,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, partial
 from types import ModuleType
 
 import numpy as np
@@ -328,8 +328,12 @@ class Search:
     probability : dict
         ``{effects: weight}`` of every admissible set as the whole explanation.
     unknown : dict
-        ``{effects: weight}`` of the admissible sets with physics outside the candidates
-        (their remaining mismatches described); the weights of both dicts sum to 1.
+        ``{effects: weight}`` of physics outside the candidates: the admissible sets with
+        their remaining mismatches described, and the sets refused as implausible; the
+        weights of both dicts sum to 1.
+    implausible : dict
+        ``{effects: weight}`` of the sets refused as implausible (their share of `unknown`),
+        those of weight above 0.001.
     untestable : tuple of str
         Effects that change no supplied quantity.
     worse : tuple of str
@@ -357,6 +361,7 @@ class Search:
     rejected: dict
     probability: dict
     unknown: dict = field(default_factory=dict)
+    implausible: dict = field(default_factory=dict)
     untestable: tuple[str, ...] = field(default=())
     worse: tuple[str, ...] = field(default=())
     dispersion: dict = field(default_factory=dict)
@@ -478,11 +483,18 @@ def correlation_inflation(residuals: dict, masks: dict) -> dict[str, float]:
     return out
 
 
-def _outside_plausible(module: ModuleType | extensions.Rival, f: _Fit, name: str) -> str:
-    """Return why the fitted `name` of `module` is outside its ``plausible`` range, or empty."""
+def _outside_plausible(
+    module: ModuleType | extensions.Rival, f: _Fit, name: str, weak: bool = False
+) -> str:
+    """Return why the fitted `name` of `module` is outside its ``plausible`` range, or empty;
+    with `weak`, empty also when it lies between its null and that range (the effect weaker
+    than plausible, not bent to stand in for something else)."""
     lo, hi = getattr(module, "plausible", {}).get(name, (-np.inf, np.inf))
     v = f.values.get(name)
     if v is None or lo <= v <= hi:
+        return ""
+    null = extensions.null(module).get(name)
+    if weak and null is not None and (null <= v < lo or hi < v <= null):
         return ""
     unit = _unit(module.PARAMETERS[name].unit)
     return f"{name} = {v:.4g}{unit} is outside the plausible {lo:g}-{hi:g}{unit}"
@@ -829,10 +841,11 @@ class _Searcher:
             self._cv[s.effects] = total
         return self._cv[s.effects]
 
-    def _implausible(self, effects, model: Model, f: _Fit) -> str:
+    def _implausible(self, effects, model: Model, f: _Fit, weak: bool = False) -> str:
         """Return why a fit is implausible, empty when it is plausible.
 
-        A fitted value outside the extension's ``plausible`` range; a mass, delay or shape
+        A fitted value outside the extension's ``plausible`` range (with `weak`, only beyond
+        it on the side away from the null: `_outside_plausible`); a mass, delay or shape
         parameter pinned at a bound away from its null (a stiffness or damping may run to a
         bound: a rigid or undamped limit is physical); a fit the extension's ``admissible``
         refuses; a glove with negative storage or loss stiffness.
@@ -857,7 +870,7 @@ class _Searcher:
                     if abs(f.values[size] - null[size]) < 2 * stderr.get(size, np.inf)
                 }
             for rule, names in (
-                (_outside_plausible, getattr(module, "plausible", {})),
+                (partial(_outside_plausible, weak=weak), getattr(module, "plausible", {})),
                 (_pinned, module.PARAMETERS),
             ):
                 for name in names:
@@ -1286,7 +1299,7 @@ def search(
         else:
             rivals[e] = fit
     report(0.9, "weighing the explanations")
-    weights, unknown, dispersion = _weights(sr, refused, ruled_out)
+    weights, unknown, implausible, dispersion = _weights(sr, refused, ruled_out)
 
     def inclusion(e: str) -> float:
         return sum(w for d in (weights, unknown) for s, w in d.items() if e in s)
@@ -1312,6 +1325,7 @@ def search(
         rejected={e: r for e, r in rejected.items() if e not in current.effects},
         probability=weights,
         unknown=unknown,
+        implausible={e: w for e, w in implausible.items() if w > 1e-3},
         untestable=tuple(untestable),
         worse=tuple(sr.worse(current)),
         dispersion=dispersion,
@@ -1520,7 +1534,7 @@ def _unknown_chi2(sr: _Searcher, s: SetFit) -> tuple[dict, float]:
     return described, penalty
 
 
-def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, dict, dict]:
+def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, dict, dict, dict]:
     """Return the weights of the hypotheses (see the module) and the dispersions used (of each
     quantity, the smallest of the admissible sets).
 
@@ -1541,10 +1555,24 @@ def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, di
     measurement are worth less, and an effect that only reshapes what stays misfit there earns
     little weight).
 
+    A set refused as implausible only because an effect of it is weaker than plausible (a
+    value between its null and its plausible range; holding no refused effect) is no
+    explanation, but it measures how well that physics, too weak to be credible, describes
+    the data: it is weighed as physics outside the candidates (score
+    ``sum_q chi2_q / c_q + k ln n``), whatever rule it had failed when it was tried. A
+    candidate that fits as a delay what a tissue layer below its plausible mass fits better
+    is then not more likely than physics it cannot name. A set bent to stand in for
+    something else (a value beyond its range away from the null, pinned at a bound, refused
+    by its extension's ``admissible`` or as an active glove) says nothing of its physics and
+    is not weighed.
+
     Returns
     -------
     complete, unknown : dict
-        ``{effects: weight}`` of the two hypotheses; the weights of both sum to 1.
+        ``{effects: weight}`` of the two hypotheses (physics outside the candidates
+        including the implausible sets); the weights of both sum to 1.
+    implausible : dict
+        ``{effects: weight}`` of the implausible sets (their share of `unknown`).
     dispersion : dict
         ``{quantity: c_q}``.
     """
@@ -1558,18 +1586,29 @@ def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, di
     scores, keys = [], []
     for s in sets:
         scores.append(s.scaled_chi2(c) + s.k * np.log(s.n))
-        keys.append((s.effects, False))
+        keys.append((s.effects, "complete"))
         described, penalty = _unknown_chi2(sr, s)
         if penalty:
             removed = sum(v / c[q] for q, v in described.items())
             scores.append(s.scaled_chi2(c) - removed + s.k * np.log(s.n) + penalty)
-            keys.append((s.effects, True))
+            keys.append((s.effects, "outside"))
+    for s in sr.fits.values():
+        if not s.reason or set(s.effects) & refused:
+            continue
+        if sr._implausible(s.effects, s.model, s.fitted, weak=True):
+            continue  # bent to stand in for something else: it says nothing of that physics
+        # weaker than plausible, it is no explanation, but it shows how well physics of that
+        # form, too weak to be credible, describes the data: physics outside the candidates
+        scores.append(s.scaled_chi2(c) + s.k * np.log(s.n))
+        keys.append((s.effects, "implausible"))
     scores = np.array(scores)
     w = np.exp(-(scores - scores.min()) / 2)
     w /= w.sum()
     complete: dict[tuple[str, ...], float] = {}
     unknown: dict[tuple[str, ...], float] = {}
-    for (e, outside), x in zip(keys, w, strict=True):  # a set and its submodels: one weight
-        target = unknown if outside else complete
-        target[e] = target.get(e, 0.0) + float(x)
-    return complete, unknown, c
+    implausible: dict[tuple[str, ...], float] = {}
+    for (e, kind), x in zip(keys, w, strict=True):  # a set and its submodels: one weight
+        targets = {"complete": (complete,), "outside": (unknown,)}.get(kind, (unknown, implausible))
+        for target in targets:
+            target[e] = target.get(e, 0.0) + float(x)
+    return complete, unknown, implausible, c

@@ -148,7 +148,7 @@ def test_unknown_hypothesis_takes_the_weight_of_a_set_that_leaves_mismatches():
     weighted by exp(-(penalty - described / c) / 2) against the null."""
     ds = make_dataset("arm_inertia", 0, transmissibility_data=False)
     sr, null = _searcher(ds.data)
-    complete, unknown, c = _weights(sr, set(), set())
+    complete, unknown, implausible, c = _weights(sr, set(), set())
     described, penalty = _unknown_chi2(sr, null)
     assert null.remaining and set(complete) == {()} and set(unknown) == {()}
     assert c == null.dispersion  # one admissible set: its own dispersions
@@ -159,6 +159,36 @@ def test_unknown_hypothesis_takes_the_weight_of_a_set_that_leaves_mismatches():
     expected = 1 / (1 + np.exp((penalty - removed) / 2))
     assert unknown[()] == pytest.approx(expected, rel=1e-9, abs=1e-300)
     assert complete[()] + unknown[()] == pytest.approx(1.0)
+    assert implausible == {}
+
+
+@pytest.mark.slow
+def test_a_fit_refused_as_implausible_weighs_as_physics_outside_the_candidates():
+    """A weak, stiff tissue layer (0.3 g and 0.4 g layers, modes near 7 kHz): a tissue layer
+    fits it best, at 1 g, below its plausible mass, and a delay in the apparent mass and the
+    transmissibility fits it nearly as well (phase only, tens of microseconds). The delay was
+    named with probability 1 and verdict explained; the implausible fit now weighs as physics
+    outside the candidates (by hand: exp(-score / 2) against the delay's), and nothing is
+    named."""
+    record, data = build_case("sweep", 1, 4)
+    assert "skin 0.3 g" in record["description"]
+    result = diagnose(data)
+    assert result.verdict != "explained" and not result.left_out
+    assert any("refused as implausible" in n and "tissue_layer" in n for n in result.limitations)
+    sr, null = _searcher(data)
+    tissue = sr.polish(sr.fit_set(("tissue_layer",), null, START_STEPS))
+    delay = sr.polish(sr.fit_set(("sensor_delay",), null, START_STEPS))
+    assert "outside the plausible" in tissue.reason and not delay.reason
+    complete, unknown, implausible, c = _weights(sr, set(), set())
+    assert ("tissue_layer",) in implausible and ("tissue_layer",) not in complete
+    assert implausible[("tissue_layer",)] <= unknown[("tissue_layer",)]
+
+    def score(s):
+        return s.scaled_chi2(c) + s.k * np.log(s.n)
+
+    ratio = implausible[("tissue_layer",)] / complete[("sensor_delay",)]
+    assert ratio == pytest.approx(np.exp(-(score(tissue) - score(delay)) / 2), rel=1e-9)
+    assert ratio > 1  # the implausible fit is the better description
 
 
 @pytest.mark.slow
