@@ -363,12 +363,12 @@ def _undecided(result: Search, limitations: list[str]) -> bool:
     implausible = sorted(result.implausible.items(), key=lambda item: -item[1])
     if sum(w for _, w in implausible) > doubt:
         limitations.append(
-            "Fits refused as implausible describe the data better: "
+            "Fits refused only as weaker than plausible describe the data better: "
             + "; ".join(
                 f"{' + '.join(e)} (weight {w:.2f}; {result.fits[e].reason})"
                 for e, w in implausible[:3]
             )
-            + ". Physics of that form may be present at values no candidate may take."
+            + ". That physics may be present, too weak to be named."
         )
     if rivals > doubt:
         limitations.append(

@@ -393,8 +393,10 @@ class Search:
         return float(sum(self.unknown.values()))
 
     def rival_probability(self) -> float:
-        """Return the weight of the hypotheses naming an effect the chosen set does not."""
-        both = (*self.probability.items(), *self.unknown.items())
+        """Return the weight of the hypotheses naming an effect the chosen set does not (an
+        implausible set names none: it is physics outside the candidates)."""
+        unknown = ((s, w) for s, w in self.unknown.items() if s not in self.implausible)
+        both = (*self.probability.items(), *unknown)
         return float(sum(w for s, w in both if set(s) - set(self.chosen.effects)))
 
 

@@ -174,7 +174,7 @@ def test_a_fit_refused_as_implausible_weighs_as_physics_outside_the_candidates()
     assert "skin 0.3 g" in record["description"]
     result = diagnose(data)
     assert result.verdict != "explained" and not result.left_out
-    assert any("refused as implausible" in n and "tissue_layer" in n for n in result.limitations)
+    assert any("weaker than plausible" in n and "tissue_layer" in n for n in result.limitations)
     sr, null = _searcher(data)
     tissue = sr.polish(sr.fit_set(("tissue_layer",), null, START_STEPS))
     delay = sr.polish(sr.fit_set(("sensor_delay",), null, START_STEPS))
