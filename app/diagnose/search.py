@@ -1060,6 +1060,22 @@ class _Searcher:
         n_q = self.n_by_quantity[quantity]
         return s.chi2_by_quantity[quantity] > n_q + 3 * np.sqrt(2 * n_q)
 
+    def told(self, effect: str, free) -> set[str]:
+        """Return the supplied quantities that tell the `free` identifiable parameters of
+        `effect` from the base (their ``requires``): a fixture mass in the apparent mass is
+        the tissue mass there, and shows as the mismatch of the transmissibility with the
+        hand that absorbed it."""
+        supplied = set(self.evidence.spectra)
+        requires = getattr(self.modules[effect], "requires", {})
+        return {
+            q
+            for n in self.identifiable[effect]
+            if n in free
+            for alternative in requires.get(n, ())
+            if set(alternative) <= supplied
+            for q in alternative
+        }
+
     def reject(self, effect: str, s: SetFit) -> str:
         """Return why `effect` of the chosen set `s` is refused (rules a, c, d), or empty.
 
@@ -1096,18 +1112,7 @@ class _Searcher:
         # apparent mass is the tissue mass there, and shows as the transmissibility's
         # mismatch with the hand that absorbed it: its `requires`) explains that quantity's
         # bands itself, once the set fits every quantity within its noise
-        told = set()
-        if not missed:
-            supplied = set(self.evidence.spectra)
-            requires = getattr(module, "requires", {})
-            told = {
-                q
-                for n in self.identifiable[effect]
-                if n in s.free
-                for alternative in requires.get(n, ())
-                if set(alternative) <= supplied
-                for q in alternative
-            } - set(sig)
+        told = self.told(effect, s.free) - set(sig) if not missed else set()
         for m, r in self.reductions(without, s):
             if m.quantity not in missed and not (m.quantity in sig and in_signature(m)):
                 if m.quantity in told:
@@ -1219,7 +1224,8 @@ def search(
     refused: set[str] = set()
     ruled_out: set[tuple[str, ...]] = set()
     for step in range(MAX_EFFECTS):
-        # an effect can only explain mismatches of the quantities its signature names
+        # an effect can only explain mismatches of the quantities its signature names, or of
+        # those that tell it from the base (rule e)
         missed = {
             m.quantity for m in current.remaining if any(m.overlaps(b) for b in sr.base_mismatches)
         }
@@ -1228,7 +1234,7 @@ def search(
             for e in testable
             if e not in current.effects
             and e not in refused
-            and set(signature(sr.modules[e])) & missed
+            and (set(signature(sr.modules[e])) | sr.told(e, sr.identifiable[e])) & missed
         ]
         if not pool:
             break
@@ -1279,27 +1285,38 @@ def search(
     report(0.88, "fitting the rivals of the chosen effects")
     rivals, replaced = {}, {}
     for e in current.effects:
-        fit = _rival(sr, current, e)
-        if fit is None:
-            continue
-        if fit.delta_bic > BIC_MARGIN and fit.replaced:
-            # the rival, not those parameters: they are fixed at their null, the rest kept
-            replaced[e] = (
-                f"{', '.join(fit.replaced)} fixed at the null: {fit.rival.describe(fit.values)} "
-                f"describes the data better (BIC lower by {fit.delta_bic:.0f}); no candidate "
-                f"describes {fit.rival.title}"
-            )
-            current = sr.at_null(current, e, fit.replaced)
-        elif fit.delta_bic > BIC_MARGIN:  # the rival, not the effect: no set holding it counts
-            rejected[e] = (
-                f"{fit.rival.describe(fit.values)} describes the data better (BIC lower by "
-                f"{fit.delta_bic:.0f}): no candidate describes {fit.rival.title}, and {e} "
-                "stood in for it"
-            )
-            refused.add(e)
-            current = sr.without(current, e)
-        else:
-            rivals[e] = fit
+        notes = []  # the channels rivals took, one at a time: what is left faces its rivals
+        while e in current.effects:
+            fit = _rival(sr, current, e)
+            if fit is None:
+                break
+            if fit.delta_bic > BIC_MARGIN and fit.replaced:
+                # the rival, not those parameters: they are fixed at their null, the rest kept
+                notes.append(
+                    f"{', '.join(fit.replaced)} fixed at the null: "
+                    f"{fit.rival.describe(fit.values)} describes the data better (BIC lower by "
+                    f"{fit.delta_bic:.0f}); no candidate describes {fit.rival.title}"
+                )
+                current = sr.at_null(current, e, fit.replaced)
+                reason = sr.reject(e, current)  # what it keeps must stand on its own
+                if reason:
+                    rejected[e] = f"{'; '.join(notes)}; with them at the null, {reason}"
+                    refused.add(e)
+                    current = sr.without(current, e)
+                continue
+            if fit.delta_bic > BIC_MARGIN:  # the rival, not the effect: no set holding it counts
+                rejected[e] = (
+                    f"{fit.rival.describe(fit.values)} describes the data better (BIC lower by "
+                    f"{fit.delta_bic:.0f}): no candidate describes {fit.rival.title}, and {e} "
+                    "stood in for it"
+                )
+                refused.add(e)
+                current = sr.without(current, e)
+            else:
+                rivals[e] = fit
+            break
+        if notes and e in current.effects:
+            replaced[e] = "; ".join(notes)
     report(0.9, "weighing the explanations")
     weights, unknown, implausible, dispersion = _weights(sr, refused, ruled_out)
 

@@ -21,7 +21,13 @@ from app.diagnose.search import (
     _weights,
     correlation_inflation,
 )
-from app.physics import ParameterTable, paper_model
+from app.physics import (
+    ParameterTable,
+    apparent_mass,
+    dynamic_stiffness,
+    paper_model,
+    transmissibility,
+)
 from app.synthetic import make_dataset
 from tests.diagnose.test_diagnosis import F_TR, noisy, spectra
 
@@ -50,20 +56,18 @@ def test_slopes_agree_within_noise_or_a_factor_two_of_one_sign():
 
 
 @pytest.mark.slow
-def test_a_rigid_palm_adapter_and_an_over_cancelled_rig_are_the_same_data_and_weigh_alike():
+def test_a_rigid_palm_adapter_is_named_and_the_over_cancelled_rig_it_equals_is_left_to_it():
     # 17.5 g on a stiff contact (6e5 N/m) in the transmissibility test is the hand's contact
-    # mass + 17.5 g there, which an apparent-mass rig over-cancelled by 17.5 g shows as well;
-    # weighed with its contact compliance at its null (the rigid submodel), the adapter does
-    # not pay for a compliance the data do not see, and neither is named with confidence
+    # mass + 17.5 g there, which an apparent-mass rig over-cancelled by 17.5 g shows as well
+    # (the same data exactly): the fixture-mass candidate leaves that to the palm adapter the
+    # test puts there, and says so; the adapter is recovered
     record, data = build_case("noise", 3, 424245)
     assert "palm adapter 17.5 g" in record["description"]
     result = diagnose(data)
-    assert result.verdict != "explained"
-    weights = {tuple(a["effects"]): a["probability"] for a in result.alternatives}
-    for e in result.left_out:
-        weights[(e.effect,)] = e.probability
-    assert weights[("interface_mass",)] == pytest.approx(0.5, abs=0.05)
-    assert weights[("uncancelled_mass",)] == pytest.approx(0.5, abs=0.05)
+    assert result.top == "interface_mass", result.rejected
+    assert result.left_out[0].parameters["m_i"] == pytest.approx(0.0175, rel=0.1)
+    assert "interface_mass" in result.rejected["uncancelled_mass"]
+    assert "over-cancelled" in result.rejected["uncancelled_mass"]
 
 
 @pytest.mark.slow
@@ -421,7 +425,7 @@ def test_a_glove_law_rival_must_be_passive():
     # storage stiffness falling with frequency is inertia, not a material (each relaxation of a
     # passive material raises it)
     module = extensions.get("uncancelled_mass")
-    (rival,) = module.rivals
+    (rival,) = [r for r in module.rivals if r.name == "glove_omega2"]
     model = rival.apply(paper_model())
     f = np.linspace(10.0, 400.0, 60)
     assert rival.admissible(model, f, {"mu_glove": 0.002}) == ""
@@ -447,7 +451,7 @@ def test_an_over_cancelled_stiffness_rig_is_not_told_from_a_glove_relaxing_above
 
 def _maxwell_glove(model, k_mx: float, f_mx_hz: float):
     """`model` whose glove law has a Maxwell branch ``k i w tau / (1 + i w tau)`` (a relaxation
-    at `f_mx_hz`): not the form of any candidate or rival."""
+    at `f_mx_hz`): not the form of any candidate (the rival ``glove_relaxation`` has it)."""
     table = ParameterTable([])
 
     def transform(omega, k_g, p):
@@ -510,3 +514,55 @@ def test_hysteretic_tissue_layers_are_named_with_an_undamped_outer_layer(case):
     result = diagnose(data)
     assert "tissue_layer" in {e.effect for e in result.left_out}, result.rejected
     assert set(e.effect for e in result.left_out) <= {"tissue_layer"}
+
+
+@pytest.mark.slow
+def test_a_fixture_mass_the_calibrated_hand_absorbs_is_found_through_the_transmissibility():
+    # 8 g left in the apparent-mass rig: the calibrated hand takes it as tissue mass, so that
+    # only the transmissibility (where the true tissue mass acts and the rig's does not) is
+    # mismatched; the fixture mass is tried for it (its `requires`) and recovered
+    truth = extensions.get("uncancelled_mass").apply(paper_model())
+    result = diagnose(noisy(spectra(truth, {"m_ua": 0.008}), 5))
+    assert result.verdict == "explained" and result.top == "uncancelled_mass", result.rejected
+    (effect,) = result.left_out
+    assert effect.parameters["m_ua"] == pytest.approx(0.008, rel=0.1)
+
+
+def test_an_over_cancelled_apparent_mass_rig_is_a_mass_at_the_palm_exactly():
+    # M_meas = M(m_ts + m) - m = M(m_ts), and the transmissibility sees m_ts + m: the rig
+    # over-cancelled by m is the hand with a rigid interface mass m riding on the palm, so the
+    # fixture-mass candidate leaves m_ua < 0 to the palm adapter (its admissible)
+    module, adapter = extensions.get("uncancelled_mass"), extensions.get("interface_mass")
+    m, m_ts = 0.004, paper_model().params["m_ts"].default
+    over, palm = module.apply(paper_model()), adapter.apply(paper_model())
+    f = np.geomspace(10.0, 1250.0, 80)
+    for func in (apparent_mass, dynamic_stiffness, transmissibility):
+        np.testing.assert_allclose(
+            func(over, f, {"m_ua": -m, "m_ts": m_ts + m}), func(palm, f, {"m_i": m}), rtol=1e-9
+        )
+    assert "interface_mass" in module.admissible(over, f, {"m_ua": -m})
+    assert module.admissible(over, f, {"m_ua": m}) == ""
+
+
+@pytest.mark.slow
+def test_a_glove_relaxing_above_its_stiffness_test_is_not_named_a_mass():
+    # a Maxwell branch of 3 kN/m relaxing at 800 Hz, above the stiffness test's 400 Hz: the
+    # transmissibility's top rises; an interface mass on a contact resonance near 900 Hz and a
+    # fixture mass bending the calibrated hand fitted it, named at 1.0 and 0.83; against their
+    # rival, the glove relaxing there, neither is named
+    result = diagnose(noisy(spectra(_maxwell_glove(paper_model(), 3000.0, 800.0)), 5))
+    named = {e.effect for e in result.left_out}
+    assert not named & {"interface_mass", "uncancelled_mass"}, named
+    assert result.verdict != "explained"
+    # with 8 g left in the apparent-mass rig as well, and the branch (6 kN/m) at 1 kHz: the
+    # fixture mass is named, and the interface mass that took the glove's stiffening (a 7 g
+    # adapter on a contact resonance near 1.3 kHz; named at 1.0, verdict explained) is at best
+    # even odds against the rival
+    truth = _maxwell_glove(extensions.get("uncancelled_mass").apply(paper_model()), 6000, 1000)
+    result = diagnose(noisy(spectra(truth, {"m_ua": 0.008}), 5))
+    named = {e.effect: e.probability for e in result.left_out}
+    assert "uncancelled_mass" in named and named.get("interface_mass", 0.0) <= 0.5 + 1e-6
+    assert result.verdict != "explained"
+    assert any(
+        "cannot tell interface_mass from a glove material relaxing" in n for n in result.limitations
+    ) or "glove material relaxing" in result.rejected.get("interface_mass", "")

@@ -27,6 +27,11 @@ through the transmissibility, whose contact mass is then ``m_ts + m_i`` (the tis
 absorbs it). ``c_c`` acts only through a compliant contact (``depends``).
 Null: ``m_i = 0``, ``h_c = 0`` (a rigid contact; ``c_c`` then does nothing).
 
+Rival: the glove relaxing near or above the top of its stiffness test
+(`app.diagnose.extensions._rivals`): an adapter on a contact resonance near 1 kHz raises the
+transmissibility at the top of its band as a glove stiffer there does, where the stiffness
+test does not reach.
+
 Ranges: ``m_i`` 0-150 g, plausible 1-60 g. A palm adapter (the light shell that holds a
 miniature triaxial accelerometer between glove and palm in the ISO 10819:2013 test) weighs from
 a few grams to some 15 g with its accelerometer; the glove material and lining between glove
@@ -49,8 +54,9 @@ import numpy as np
 from app.physics import Model, Parameter, ParameterTable
 
 from . import CONTRACT
+from ._rivals import GLOVE_RELAXATION
 
-__all__ = [*CONTRACT, "depends", "plausible"]
+__all__ = [*CONTRACT, "depends", "plausible", "rivals"]
 
 name = "interface_mass"
 title = "Mass between glove and palm (adapter or glove material)"
@@ -106,3 +112,8 @@ def transform(omega: np.ndarray, s_hand: np.ndarray, k_g: np.ndarray, p: dict):
 def apply(model: Model) -> Model:
     """Return `model` whose transmissibility carries the interface mass."""
     return model.vary(name, PARAMETERS, stage, transform)
+
+
+#: Physics outside the candidates that gives the same transmissibility: the glove stiffening
+#: above its stiffness test, where an adapter on its contact resonance raises it as well.
+rivals = (GLOVE_RELAXATION,)

@@ -39,7 +39,14 @@ glove law in place of ``m_uk`` (`rivals`), admissible only where the glove's sto
 stiffness ``Re K_g`` does not fall with frequency over the supplied band: a passive
 material's storage modulus is a sum of relaxations, each rising with frequency (Ferry,
 Viscoelastic Properties of Polymers, 3rd ed., 1980, chapter 3), so a stiffness falling as
-``omega^2`` is inertia, not the glove.
+``omega^2`` is inertia, not the glove. The apparent-mass fixture mass ``m_ua`` has a rival as
+well: it is told from the tissue mass only by the transmissibility, and at the top of the
+transmissibility's band, above the stiffness test, a glove material relaxing there
+(`app.diagnose.extensions._rivals`) changes it as the hand bent by ``m_ua`` does; that rival
+is ``glove_relaxation`` in place of ``m_ua``. An over-cancelled ``m_ua < 0`` is exactly a mass
+``-m_ua`` riding on the palm in the transmissibility test (above): the palm adapter that ISO
+10819 puts there, the candidate ``interface_mass``; of the two, the candidate claims the part
+of the test as specified, not the error that would mimic it (`admissible`).
 
 Ranges: bounds -100 to +100 g, plausible -50 to +100 g. Handle caps and measuring plates above
 the force sensors weigh from tens of grams to several hundred grams, and a cancellation that is
@@ -56,13 +63,16 @@ mass in the frequency domain, ``F - m_handle a``, before forming the apparent ma
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from app.physics import Model, Parameter, ParameterTable
 
 from . import CONTRACT, Rival
+from ._rivals import GLOVE_RELAXATION
 
-__all__ = [*CONTRACT, "channel", "plausible", "rivals"]
+__all__ = [*CONTRACT, "admissible", "channel", "plausible", "rivals"]
 
 name = "uncancelled_mass"
 title = "Fixture mass left in a measurement (mass cancellation)"
@@ -153,6 +163,24 @@ def _passive(model: Model, freq_hz: np.ndarray, values: dict) -> str:
     return ""
 
 
+def admissible(model: Model, freq_hz: np.ndarray, values: dict) -> str:
+    """Return why a fitted over-cancelled apparent-mass rig is not claimed, or empty.
+
+    ``m_ua < 0`` is, in every measurement, a mass ``-m_ua`` riding on the palm in the
+    transmissibility test with the tissue mass ``m_ts + m_ua`` (the module's docstring): the
+    palm adapter that ISO 10819 puts there, the candidate ``interface_mass``. Of the two, the
+    diagnosis names the part of the test as specified, not the error that would mimic it.
+    """
+    m_ua = values.get("m_ua", 0.0)
+    if m_ua < 0:
+        return (
+            f"m_ua = {m_ua:.4g} kg: an apparent-mass rig over-cancelled by {-1e3 * m_ua:.3g} g is "
+            f"the same data as a mass of {-1e3 * m_ua:.3g} g on the palm in the transmissibility "
+            "test (interface_mass), which the test puts there"
+        )
+    return ""
+
+
 rivals = (
     Rival(
         name="glove_omega2",
@@ -172,4 +200,5 @@ rivals = (
         replaces=("m_uk",),
         admissible=_passive,
     ),
+    dataclasses.replace(GLOVE_RELAXATION, replaces=("m_ua",)),
 )
