@@ -24,11 +24,13 @@ inflated by the lag-1 autocorrelation ``rho_q`` of its residuals in frequency
 
 **Search** (forward selection with backward elimination): from the null (the base refitted),
 among the effects whose signature names a quantity the current set still misses (in a band of
-the calibrated base), add the effect whose set lowers the BIC most, by more than `BIC_MARGIN`,
-provided the set is plausible (`_implausible`) and explains at least one mismatch band the
-current set still has; after each addition, drop any effect whose removal costs less than
-`BIC_MARGIN`. Each new set starts from the current set's fit (warm start) with the new effect's
-parameters at the best points of its screening grid (`_screen`). Up to `MAX_EFFECTS` effects.
+the calibrated base), or whose ``requires`` names it as the quantity that tells the effect
+from the base (a fixture mass in the apparent mass, seen in the transmissibility), add the
+effect whose set lowers the BIC most, by more than `BIC_MARGIN`, provided the set is plausible
+(`_implausible`) and explains at least one mismatch band the current set still has; after
+each addition, drop any effect whose removal costs less than `BIC_MARGIN`. Each new set
+starts from the current set's fit (warm start) with the new effect's parameters at the best
+points of its screening grid (`_screen`). Up to `MAX_EFFECTS` effects.
 
 **Acceptance** of every effect ``e`` of the chosen set ``S`` (`_reject`), against ``S`` without
 ``e``:
@@ -69,7 +71,9 @@ excluded; a set whose effect has a secondary element, a palm adapter's contact, 
 with it at its null too, the nested submodel, and the two weights summed): the set is the
 whole explanation, or the set plus physics outside the candidates whose remaining mismatches a
 description absorbs (`_weights`); an effect's probability is the summed weight of the
-hypotheses whose set contains it. The explanation keeps only effects of
+hypotheses whose set contains it. A set refused only because an effect of it came out weaker
+than plausible is weighed too, as physics outside the candidates: that physics, too weak to
+name, may be what the data hold. The explanation keeps only effects of
 probability at least 1/2 (the median-probability model, optimal for prediction among the
 sets weighed: Barbieri & Berger 2004); one below is removed and the set refitted without it.
 Where the chosen set leaves features unexplained, each effect's probability is at most what the
@@ -82,7 +86,7 @@ probability is at most ``1 / (1 + exp(delta_BIC / 2))``, at least 1/2, and a riv
 more than `BIC_MARGIN` removes it (what it explained then stays unexplained: no candidate
 names the rival); a rival that ``replaces`` some of the effect's parameters only (one channel)
 is fitted in their place with the rest kept, and one better by the margin fixes those at their
-null instead.
+null instead; what the effect keeps then faces its other rivals and the acceptance rules again.
 """
 
 from __future__ import annotations
@@ -329,11 +333,11 @@ class Search:
         ``{effects: weight}`` of every admissible set as the whole explanation.
     unknown : dict
         ``{effects: weight}`` of physics outside the candidates: the admissible sets with
-        their remaining mismatches described, and the sets refused as implausible; the
-        weights of both dicts sum to 1.
+        their remaining mismatches described, and the sets refused only as weaker than
+        plausible; the weights of both dicts sum to 1.
     implausible : dict
-        ``{effects: weight}`` of the sets refused as implausible (their share of `unknown`),
-        those of weight above 0.001.
+        ``{effects: weight}`` of the sets refused only as weaker than plausible (their share
+        of `unknown`), those of weight above 0.001.
     untestable : tuple of str
         Effects that change no supplied quantity.
     worse : tuple of str
