@@ -74,8 +74,9 @@ description absorbs (`_weights`); an effect's probability is the summed weight o
 hypotheses whose set contains it. A set refused only because an effect of it came out weaker
 than plausible is weighed too, as physics outside the candidates: that physics, too weak to
 name, may be what the data hold. The explanation keeps only effects of
-probability at least 1/2 (the median-probability model, optimal for prediction among the
-sets weighed: Barbieri & Berger 2004); one below is removed and the set refitted without it.
+probability at least `NAMED_INCLUSION` (2/3): the median-probability model (1/2, optimal for
+prediction among the sets weighed: Barbieri & Berger 2004) with a wrong name costing twice a
+missed one; one below is removed and the set refitted without it.
 Where the chosen set leaves features unexplained, each effect's probability is at most what the
 data away from them give it, and at most 1/2 where they do not speak for it (`_support`).
 
@@ -137,6 +138,11 @@ __all__ = [
 
 #: An effect must lower the BIC by more than this ("very strong" evidence, Kass & Raftery).
 BIC_MARGIN = 10.0
+#: Least posterior inclusion probability of a named effect: the Bayes decision with a wrong
+#: name costing twice a missed one (a wrong name is acted on; a missed one stays described in
+#: ``unexplained``), ``p / (1 - p) > 2``; the median-probability model's 1/2 is the symmetric
+#: loss.
+NAMED_INCLUSION = 2 / 3
 #: The measurement of the part through which an effect of a stage changes the
 #: transmissibility (`_Searcher.through_share`).
 THROUGH = {"hand": "apparent_mass", "glove": "dynamic_stiffness"}
@@ -1327,12 +1333,13 @@ def search(
     def inclusion(e: str) -> float:
         return sum(w for d in (weights, unknown) for s, w in d.items() if e in s)
 
-    # the median-probability model: only effects of posterior inclusion probability >= 1/2
-    while current.effects and min(inclusion(e) for e in current.effects) < 0.5:
+    # only effects of posterior inclusion probability >= NAMED_INCLUSION
+    while current.effects and min(inclusion(e) for e in current.effects) < NAMED_INCLUSION:
         e = min(current.effects, key=inclusion)
         rejected[e] = (
-            f"its probability is {inclusion(e):.2f}: the data are at least as likely without it "
-            "(physics outside the candidates, or another set, describes what it removes)"
+            f"its probability is {inclusion(e):.2f}, below the {NAMED_INCLUSION:.2f} a name "
+            "needs: physics outside the candidates, or another set, describes what it removes "
+            "about as well"
         )
         current = sr.without(current, e)
     order, ev, explained = _rank(sr, current)

@@ -12,6 +12,7 @@ from app.diagnose.evidence import evaluate, gather, normalised_residuals
 from app.diagnose.locate import locate
 from app.diagnose.search import (
     BIC_MARGIN,
+    NAMED_INCLUSION,
     RHO_MAX,
     START_STEPS,
     _rival,
@@ -566,3 +567,18 @@ def test_a_glove_relaxing_above_its_stiffness_test_is_not_named_a_mass():
     assert any(
         "cannot tell interface_mass from a glove material relaxing" in n for n in result.limitations
     ) or "glove material relaxing" in result.rejected.get("interface_mass", "")
+
+
+@pytest.mark.slow
+def test_an_effect_weighing_less_than_two_thirds_is_not_named():
+    # a 0.07 g platen left in the stiffness rig: a stiffness phase mismatch of 1.8 deg at
+    # 254-400 Hz that a delay of 16 us (weight 0.55) and the platen's mass (0.45) fit alike;
+    # the delay was named. A name needs NAMED_INCLUSION: neither is, and the delay's reason
+    # says why
+    record, data = build_case("sweep", 15, 16)
+    assert "platen of 0.07 g" in record["description"]
+    result = diagnose(data)
+    assert not result.left_out and result.verdict != "explained"
+    assert f"below the {NAMED_INCLUSION:.2f}" in result.rejected["sensor_delay"]
+    weights = {tuple(a["effects"]): a["probability"] for a in result.alternatives}
+    assert 0.3 < weights[("sensor_delay",)] < NAMED_INCLUSION
