@@ -1634,11 +1634,13 @@ def _weights(sr: _Searcher, refused: set[str], ruled_out: set) -> tuple[dict, di
     scores = np.array(scores)
     w = np.exp(-(scores - scores.min()) / 2)
     w /= w.sum()
-    complete: dict[tuple[str, ...], float] = {}
-    unknown: dict[tuple[str, ...], float] = {}
-    implausible: dict[tuple[str, ...], float] = {}
+    by_kind: dict[str, dict[tuple[str, ...], float]] = {
+        "complete": {},
+        "outside": {},
+        "implausible": {},
+    }
     for (e, kind), x in zip(keys, w, strict=True):  # a set and its submodels: one weight
-        targets = {"complete": (complete,), "outside": (unknown,)}.get(kind, (unknown, implausible))
-        for target in targets:
-            target[e] = target.get(e, 0.0) + float(x)
-    return complete, unknown, implausible, c
+        by_kind[kind][e] = by_kind[kind].get(e, 0.0) + float(x)
+    # an implausible set is a refused fit, an outside one an admissible set's: their keys differ
+    unknown = {**by_kind["outside"], **by_kind["implausible"]}
+    return by_kind["complete"], unknown, by_kind["implausible"], c
