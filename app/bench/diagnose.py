@@ -48,6 +48,7 @@ from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
 import numpy as np
+from scipy.stats import binomtest
 
 from app.diagnose import diagnose
 from app.synthetic import (
@@ -123,6 +124,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="datasets in all, shared by the families in proportion (default 160)",
     )
     parser.add_argument("--seed", type=int, default=0, help="first seed")
+    parser.add_argument(
+        "--seeds",
+        default=None,
+        help="comma-separated first seeds, --datasets for each, reported together (the "
+        "targets hold over at least 150 datasets of several seeds); overrides --seed",
+    )
     parser.add_argument(
         "--families",
         default=",".join(FAMILIES),
@@ -470,7 +477,10 @@ def _confusion(rows: list[dict]) -> list[str]:
 
 def _reliability(rows: list[dict]) -> tuple[list[str], float]:
     stated = [(p, right) for r in rows for _, p, right in r["score"]["stated"]]
-    lines = [f"{'stated probability':<20}{'named':>7}{'mean stated':>13}{'right':>9}{'gap':>7}"]
+    lines = [
+        f"{'stated probability':<20}{'named':>7}{'mean stated':>13}{'right':>9}{'gap':>7}"
+        f"{'right, 95 % interval':>23}"
+    ]
     worst = float("nan")  # over bins of at least 5 named effects
     if not stated:
         return [*lines, "(no named effect stated a probability)"], float("nan")
@@ -484,9 +494,12 @@ def _reliability(rows: list[dict]) -> tuple[list[str], float]:
         gap = 100 * (right[inside].mean() - p[inside].mean())
         if inside.sum() >= 5:
             worst = abs(gap) if np.isnan(worst) else max(worst, abs(gap))
+        # how far chance alone moves the share right in a bin this small (Wilson score)
+        ci = binomtest(int(right[inside].sum()), int(inside.sum())).proportion_ci(method="wilson")
         lines.append(
             f"{f'[{lo:.2f}, {hi:.2f}' + (']' if hi == 1 else ')'):<20}{inside.sum():>7d}"
             f"{p[inside].mean():>13.3f}{100 * right[inside].mean():>8.1f}%{gap:>+7.1f}"
+            f"{f'{100 * ci.low:.0f}-{100 * ci.high:.0f} %':>23}"
         )
     return lines, worst
 
@@ -616,12 +629,23 @@ def summarise(rows: list[dict]) -> tuple[list[str], dict]:
     return lines, figures
 
 
+def _seeds(text: str) -> list[int]:
+    try:
+        seeds = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise ValueError(f"--seeds {text!r} is not a comma-separated list of integers") from None
+    if not seeds:
+        raise ValueError("--seeds names no seed")
+    return seeds
+
+
 def run(args: argparse.Namespace) -> int:
     """Build every case, diagnose it (in `--jobs` processes) and print the report."""
     families = [f.strip() for f in args.families.split(",") if f.strip()]
     if args.jobs < 1:
         raise ValueError("--jobs must be >= 1")
-    cases = plan(args.datasets, families, args.seed)
+    seeds = [args.seed] if args.seeds is None else _seeds(args.seeds)
+    cases = list(dict.fromkeys(c for seed in seeds for c in plan(args.datasets, families, seed)))
     rows: list[dict] = []
     t0 = time.perf_counter()
 

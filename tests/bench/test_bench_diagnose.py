@@ -22,3 +22,19 @@ def test_bench_diagnose_runs_scores_and_writes_json(tmp_path, capsys):
     for case in doc["cases"]:
         assert case["seconds"] > 0 and isinstance(case["score"]["pass"], bool)
     assert 0 <= doc["summary"]["right"] <= 1
+
+
+def test_bench_diagnose_reports_several_seeds_together(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    args = ["bench", "diagnose", "--datasets", "2", "--families", "oov,null"]
+    assert main([*args, "--seeds", "3,7", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text(encoding="utf-8"))
+    # --datasets for each seed, case seed = first seed + index, all in one report
+    assert doc["summary"]["datasets"] == 4
+    assert sorted(c["record"]["seed"] for c in doc["cases"]) == [3, 3, 7, 7]
+    assert "of 4" in capsys.readouterr().out
+
+
+def test_bench_diagnose_names_a_bad_seed_list(capsys):
+    assert main(["bench", "diagnose", "--datasets", "2", "--seeds", "3,x"]) != 0
+    assert "--seeds '3,x'" in capsys.readouterr().err

@@ -204,6 +204,10 @@ def test_summary_figures_count_what_the_rows_say():
     # 7 stated at 0.95, 6 right: 85.7 % right, 9.3 points under the stated 95 %
     assert fig["calibration_worst_gap_points"] == pytest.approx(100 * (0.95 - 6 / 7))
     assert any("sensor_delay" in line for line in lines)  # the failure is listed
+    # the bin's share right with its Wilson score interval, (p + z^2/2n -+ z sqrt(p(1-p)/n +
+    # z^2/4n^2)) / (1 + z^2/n) for 6 of 7 at z = 1.96: 48.7 % to 97.4 %
+    row = next(line for line in lines if line.startswith("[0.95, 1.00]"))
+    assert row.split()[-2:] == ["49-97", "%"]
 
 
 def test_plan_shares_datasets_by_weight():
