@@ -552,7 +552,9 @@ class _Searcher:
         self.n_by_quantity = {q: 2 * int(m.sum()) for q, m in self.masks.items()}
         self.fits: dict[tuple[str, ...], SetFit] = {}
         self.identifiable: dict[str, tuple[str, ...]] = {}
-        self._cv: dict[tuple[str, ...], float] = {}
+        #: Held-out chi-square by fit (effects, free parameters, chi-square): a set refitted
+        #: with parameters fixed at their null (`at_null`) is another fit of the same effects.
+        self._cv: dict[tuple, float] = {}
 
     # ------------------------------------------------------------------ building blocks
 
@@ -844,14 +846,15 @@ class _Searcher:
         nor where a parameter that only the held-out bands pinned (a palm-arm stiffness at
         its bound) can wander without them.
         """
-        if s.effects not in self._cv:
+        key = (s.effects, s.free, s.chi2)
+        if key not in self._cv:
             total = 0.0
             for train, test in (self.folds, self.folds[::-1]):
                 f = self.fit(s.model, [s.values], s.free, train, CV_STEPS, radius=CV_RADIUS)
                 r = normalised_residuals(self.evidence, evaluate(s.model, self.evidence, f.values))
                 total += float(sum(np.sum(np.abs(r[q][test[q]]) ** 2) for q in r))
-            self._cv[s.effects] = total
-        return self._cv[s.effects]
+            self._cv[key] = total
+        return self._cv[key]
 
     def _implausible(self, effects, model: Model, f: _Fit, weak: bool = False) -> str:
         """Return why a fit is implausible, empty when it is plausible.

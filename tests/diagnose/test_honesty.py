@@ -488,6 +488,21 @@ def test_a_rival_of_one_channel_takes_that_channel_only():
     assert entire is None, entire
 
 
+def test_the_held_out_score_is_of_the_fit_given_not_of_an_earlier_fit_of_its_effects():
+    # a rival fixes m_uk at its null and the set is refitted (`at_null`): the same effects,
+    # another fit, and the acceptance rules judge that fit's held-out chi-square
+    truth = _maxwell_glove(extensions.get("uncancelled_mass").apply(paper_model()), 6000, 1500)
+    sr, null = _searcher(noisy(spectra(truth, {"m_ua": 0.008}), 5))
+    s = sr.polish(sr.fit_set(("uncancelled_mass",), null, START_STEPS))
+    before = sr.held_out(s)
+    fixed = sr.at_null(s, "uncancelled_mass", ("m_uk",))
+    after = sr.held_out(fixed)
+    sr._cv.clear()
+    assert after == sr.held_out(fixed)  # what a fresh search computes for that fit
+    assert before == sr.held_out(s)
+    assert after != pytest.approx(before, rel=1e-6)
+
+
 def test_a_tissue_layer_mode_must_be_damped_as_tissue_is():
     # the layer mass between its two layers, the palm side held: damping ratio
     # (eta c1 / q + c1 / (1 - q)) / (2 sqrt((k1 / q + k1 / (1 - q)) m)); an undamped outer layer
