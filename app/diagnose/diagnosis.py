@@ -43,7 +43,7 @@ from .evidence import LABELS, MODEL_FUNCTIONS, Evidence, evaluate, gather, norma
 from .locate import Mismatch, locate
 from .noise import NoiseLevel
 from .report import explain, to_json
-from .search import Search, search
+from .search import NAMED_INCLUSION, Search, search
 from .shapes import Shape, describe_shape, features
 
 __all__ = [
@@ -370,11 +370,34 @@ def _undecided(result: Search, limitations: list[str]) -> bool:
             )
             + ". That physics may be present, too weak to be named."
         )
-    if rivals > doubt:
+    if rivals > doubt and not result.order:
+        limitations.append(_split(result))
+    elif rivals > doubt:
         limitations.append(
             f"Explanations naming other physics weigh {rivals:.2f} in all (see the alternatives)."
         )
     return bool(weak) or unknown > doubt or rivals > doubt
+
+
+def _split(result: Search) -> str:
+    """Say which candidate sets carry the weight when none is named, and why none is."""
+    weight: dict[tuple[str, ...], float] = {}
+    for d in (result.probability, result.unknown):
+        for s, w in d.items():
+            if s and s not in result.implausible:
+                weight[s] = weight.get(s, 0.0) + w
+    best = sorted(weight.items(), key=lambda item: -item[1])[:3]
+    listed = "; ".join(f"{' + '.join(s)} (probability {w:.2f})" for s, w in best if w >= 0.01)
+    if all(w < NAMED_INCLUSION for _, w in best):
+        return (
+            "Candidates describe what the base misses, but the data do not decide between them: "
+            f"{listed}. None reaches the {NAMED_INCLUSION:.2f} a name needs, so none is named "
+            "(see the alternatives)."
+        )
+    return (
+        f"Sets of candidates weigh {sum(weight.values()):.2f} against the base alone: {listed}; "
+        "each failed an acceptance rule (see rejected), so none is named."
+    )
 
 
 def _arm_or_tissue(result: Search, evidence: Evidence, limitations: list[str]) -> bool:
@@ -386,8 +409,10 @@ def _arm_or_tissue(result: Search, evidence: Evidence, limitations: list[str]) -
     adds a resonance at high frequency and leaves that plateau unchanged. Only an apparent mass
     supplied below the wrist resonance (at least `PLATEAU_POINTS` kept frequencies below
     ``f_w``, where the arm moves with the palm and adds ``m_arm / (1 - (f / f_w)^2)``) shows
-    the plateau; without it both fit the band above through the refitted hand, and naming one
-    of them would be a guess.
+    the plateau; without it both fit the band above through the refitted hand, and the choice
+    rests on the shape of that band alone (the stated probabilities), which an arm or a tissue
+    built unlike the candidates reshapes: the probabilities are kept (that shape does speak,
+    docs/diagnosis.md), and the verdict says the plateau is missing.
     Applies when one of them is named and the other was fitted (``f_w`` from the best plausible
     fit that holds the arm; with none, the arm was ruled out and there is nothing to confuse).
     """
@@ -406,8 +431,9 @@ def _arm_or_tissue(result: Search, evidence: Evidence, limitations: list[str]) -
     limitations.append(
         ("No apparent mass was supplied" if am is None else "The apparent mass is not supplied")
         + f" below the wrist resonance (about {f_w:.3g} Hz), where an arm raises the "
-        "low-frequency mass and a tissue layer does not: an arm and a tissue layer cannot be "
-        "told apart (see the alternatives); measure the apparent mass down to a few hertz."
+        "low-frequency mass and a tissue layer does not: which of an arm and a tissue layer it "
+        "is rests on the shape above that frequency alone (see the alternatives); measure the "
+        "apparent mass down to a few hertz to tell them apart."
     )
     return True
 

@@ -597,3 +597,34 @@ def test_an_effect_weighing_less_than_two_thirds_is_not_named():
     assert f"below the {NAMED_INCLUSION:.2f}" in result.rejected["sensor_delay"]
     weights = {tuple(a["effects"]): a["probability"] for a in result.alternatives}
     assert 0.3 < weights[("sensor_delay",)] < NAMED_INCLUSION
+
+
+@pytest.mark.slow
+def test_candidates_that_share_the_weight_are_listed_when_none_is_named(monkeypatch):
+    # an order-4 Butterworth filter at 2.4 kHz in the stiffness test's reference channel, 6-8 %
+    # noise: a phase lead exp(i omega tau) on K = k4 + i omega c4 is, to second order in
+    # omega tau, K - omega^2 (c4 tau) (with c4 refitted): a fixture mass c4 |tau| left in the
+    # stiffness rig. The two fit alike, neither reaches the probability a name needs, and the
+    # diagnosis says which candidates share the weight instead of naming none in silence
+    import app.diagnose.diagnosis as diagnosis_module
+
+    found = {}
+
+    def spy(*args, **kwargs):
+        found["search"] = result = search(*args, **kwargs)
+        return result
+
+    search = diagnosis_module.search
+    monkeypatch.setattr(diagnosis_module, "search", spy)
+    record, data = build_case("noise", 4, 6)
+    assert "Butterworth" in record["description"] and "dynamic stiffness" in record["description"]
+    result = diagnose(data)
+    assert result.verdict == "unexplained" and not result.left_out
+    fits = found["search"].fits
+    delay, mass = fits[("sensor_delay",)].values, fits[("uncancelled_mass",)].values
+    assert mass["m_uk"] == pytest.approx(delay["c4"] * abs(delay["tau_ks"]), rel=0.1)
+    split = [text for text in result.limitations if text.startswith("Candidates describe")]
+    assert len(split) == 1, result.limitations
+    assert "sensor_delay (probability 0.4" in split[0]
+    assert "uncancelled_mass (probability 0.5" in split[0]
+    assert f"{NAMED_INCLUSION:.2f} a name needs" in split[0]
