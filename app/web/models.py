@@ -20,7 +20,8 @@ def _parameters(table: ParameterTable, group) -> list[dict]:
             "default": p.default,
             "min": p.bounds[0],
             "max": p.bounds[1],
-            "log": p.log,
+            # a logarithmic slider needs a positive lower bound (as the fit space does)
+            "log": p.log and p.bounds[0] > 0,
             "description": p.description,
             "group": group(p.name),
         }

@@ -47,6 +47,8 @@ def test_models_lists_every_parameter_with_bounds(client):
     assert params["l2"]["log"] is False
     for ext in out["extensions"]:
         assert {p["group"] for p in ext["parameters"]} <= {ext["name"]}
+        # a logarithmic slider needs a positive lower bound (h_c, k_mx start at 0: linear)
+        assert all(p["min"] > 0 for p in ext["parameters"] if p["log"]), ext["name"]
 
 
 def test_openapi_has_every_route_with_examples(client):
