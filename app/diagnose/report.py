@@ -42,7 +42,8 @@ def explain(effect, module: ModuleType) -> str:
         for n, v in effect.parameters.items()
     )
     fixed = (
-        f" Not identifiable from these data, fixed at their null: {', '.join(effect.fixed)}."
+        " Fixed at their null and not counted (not identifiable from these data, or not needed "
+        f"by them): {', '.join(effect.fixed)}."
         if effect.fixed
         else ""
     )

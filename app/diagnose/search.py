@@ -718,13 +718,17 @@ class _Searcher:
         return self._set_fit(effects, model, best, free, fixed)
 
     def _channels(self, effect: str, names) -> dict[str, list[str]]:
-        """Return ``{quantity: parameters}`` of `names` by the measurement channel they sit on
-        (a channel-wise effect's ``channel``; other parameters left out)."""
-        channel = getattr(self.modules[effect], "channel", {})
+        """Return ``{group: parameters}`` of `names` by the measurement channel they sit on (a
+        channel-wise effect's ``channel``) or by the independent term of the law they belong
+        to (an extension's ``terms``); other parameters left out. The groups act alone: the
+        rules below treat a term as a channel."""
+        module = self.modules[effect]
+        group = {n: t for t, members in getattr(module, "terms", {}).items() for n in members}
+        group.update(getattr(module, "channel", {}))
         groups: dict[str, list[str]] = {}
         for n in names:
-            if n in channel:
-                groups.setdefault(channel[n], []).append(n)
+            if n in group:
+                groups.setdefault(group[n], []).append(n)
         return groups
 
     def _idle_channels(self, effects, f: _Fit) -> list[str]:
@@ -798,8 +802,8 @@ class _Searcher:
         out = []
         for e in s.effects:
             module = self.modules[e]
-            if getattr(module, "channel", None):
-                continue  # a channel at its null: `_idle_channels`
+            if getattr(module, "channel", None) or getattr(module, "terms", None):
+                continue  # a channel or term at its null: `_idle_channels`
             depends, null = getattr(module, "depends", {}), extensions.null(module)
             size = next(iter(module.grid))
             for root in sorted(set(depends.values()) - {size}):

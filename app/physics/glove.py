@@ -6,7 +6,13 @@ import numpy as np
 
 from .params import Parameter, ParameterTable
 
-__all__ = ["GLOVE_PARAMETERS", "SLS_PARAMETERS", "kelvin_voigt", "standard_linear_solid"]
+__all__ = [
+    "GLOVE_PARAMETERS",
+    "SLS_PARAMETERS",
+    "kelvin_voigt",
+    "maxwell_branch",
+    "standard_linear_solid",
+]
 
 GLOVE_PARAMETERS = ParameterTable(
     [
@@ -27,6 +33,15 @@ def kelvin_voigt(omega: np.ndarray, p: dict) -> np.ndarray:
         Parameters with ``k4`` [N/m] and ``c4`` [N*s/m]; arrays broadcast for sweeps.
     """
     return p["k4"] + 1j * omega * p["c4"]
+
+
+def maxwell_branch(omega: np.ndarray, k: np.ndarray, f_hz: np.ndarray) -> np.ndarray:
+    """Return the dynamic stiffness of a Maxwell branch, ``k x / (1 + x)``, ``x = i omega /
+    (2 pi f_hz)`` [N/m]: a spring `k` [N/m] in series with a dashpot ``k / (2 pi f_hz)``
+    [N*s/m], relaxing at `f_hz` [Hz] (storage rising as ``omega^2`` and loss as ``omega``
+    below it, ``k`` above it). Arrays broadcast; `omega` [rad/s]."""
+    x = 1j * omega / (2 * np.pi * f_hz)
+    return k * x / (1 + x)
 
 
 SLS_PARAMETERS = ParameterTable(
@@ -53,5 +68,4 @@ def standard_linear_solid(omega: np.ndarray, p: dict) -> np.ndarray:
     p : dict
         Parameters ``k4`` [N/m], ``c4`` [N*s/m], ``kz`` [N/m], ``fz_hz`` [Hz]; arrays broadcast.
     """
-    s_tau = 1j * omega / (2 * np.pi * p["fz_hz"])
-    return kelvin_voigt(omega, p) + p["kz"] * s_tau / (1 + s_tau)
+    return kelvin_voigt(omega, p) + maxwell_branch(omega, p["kz"], p["fz_hz"])

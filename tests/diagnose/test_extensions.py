@@ -580,3 +580,13 @@ def test_exports_are_the_contract_and_what_the_module_defines(module):
     assert [n for n in module.__all__ if not hasattr(module, n)] == []
     optional = {"plausible", "channel", "depends", "rivals", "admissible"}
     assert {n for n in optional if hasattr(module, n)} <= set(module.__all__)
+
+
+def test_rival_parameters_are_named_apart_from_every_candidate_and_the_base():
+    # a rival is fitted in place of an effect inside a set that may hold any other candidate:
+    # a rival parameter named like a candidate's ("k_mx" of the glove's relaxation) made the
+    # set's model define it twice
+    taken = set(paper_model().params) | {n for m in MODULES for n in m.PARAMETERS}
+    for module in MODULES:
+        for rival in getattr(module, "rivals", ()):
+            assert not set(rival.PARAMETERS) & taken, (module.name, rival.name)

@@ -323,11 +323,6 @@ STAND_INS = [
     # signature is the apparent mass's phase
     (("sweep", 3, 424245), "palm adapter 0.6 g", "sensor_delay",
      ["not the kind it can cause", "apparent_mass phase)"]),
-    # a three-branch Prony foam that the fractional glove law fits only in part: a tissue layer
-    # took up the rest of the transmissibility by bending the hand away from the measured
-    # apparent mass (chi-square up by 22 for 3 parameters), which a truer hand would not do
-    (("single", 10, 11), "Prony-series foam", "tissue_layer",
-     ["apparent mass, the measurement of the part it changes, is fitted worse"]),
 ]  # fmt: skip
 
 
@@ -343,6 +338,37 @@ def test_a_candidate_that_stands_in_for_other_physics_is_refused_and_says_why(
     for reason in reasons:
         assert reason in result.rejected[effect]
     assert result.verdict != "explained" and result.unexplained
+
+
+@pytest.mark.slow
+def test_an_effect_that_bends_its_part_away_from_its_measurement_is_refused(monkeypatch):
+    # a three-branch Prony foam (40-275 Hz) with the glove candidate's relaxation held at its
+    # null, as the search holds what the data cannot identify: the power law fits the foam only
+    # in part, and a tissue layer took up the rest of the transmissibility by bending the hand
+    # away from the measured apparent mass (chi-square up by 22 for 3 parameters), which a
+    # truer hand would not do
+    identifiable = extensions.identifiable
+
+    def power_law_only(module, spectra):
+        names = identifiable(module, spectra)
+        if module.name != "glove_viscoelasticity":
+            return names
+        return tuple(n for n in names if n not in module.terms["relaxation"])
+
+    monkeypatch.setattr(extensions, "identifiable", power_law_only)
+    record, data = build_case("single", 10, 11)
+    assert "Prony-series foam" in record["description"]
+    result = diagnose(data)
+    assert "tissue_layer" not in {e.effect for e in result.left_out}
+    reason = result.rejected["tissue_layer"]
+    assert "apparent mass, the measurement of the part it changes, is fitted worse" in reason
+    assert result.verdict != "explained"
+    # with its relaxation the candidate is the foam: one branch of 1-3 kN/m within the band
+    monkeypatch.setattr(extensions, "identifiable", identifiable)
+    result = diagnose(data)
+    assert [e.effect for e in result.left_out] == ["glove_viscoelasticity"]
+    fitted = result.left_out[0].parameters
+    assert set(fitted) == {"k_mx", "f_mx"} and 40.0 <= fitted["f_mx"] <= 275.0, fitted
 
 
 @pytest.mark.slow
@@ -434,25 +460,22 @@ def test_a_glove_law_rival_must_be_passive():
 
 
 @pytest.mark.slow
-def test_an_over_cancelled_stiffness_rig_is_not_told_from_a_glove_relaxing_above_the_band():
-    # a Prony foam with branches relaxing at 355-512 Hz, no transmissibility: its stiffness
-    # rises as omega^2 below them, as a stiffness rig over-cancelled by 0.2 g would; without a
-    # transmissibility (where the glove acts and the rig's mass does not) they are the same data
+def test_a_glove_relaxing_at_the_top_of_its_stiffness_test_is_its_relaxation_not_a_rig_mass():
+    # a Prony foam with branches relaxing at 355-512 Hz, no transmissibility: below them its
+    # stiffness rises as omega^2, as a stiffness rig over-cancelled by 0.2 g would, but through
+    # them it bends over, which a mass does not: the glove's relaxation is named (BIC lower by
+    # 16 than the fixture mass), relaxing among the truth's branches
     record, data = build_case("subsets", 10, 424252)
     assert "Prony-series foam" in record["description"] and "transmissibility" not in data
     result = diagnose(data)
-    named = {e.effect: e.probability for e in result.left_out}
-    assert named.get("uncancelled_mass", 0.0) <= 0.5 + 1e-6
-    assert result.verdict != "explained"
-    assert any(
-        "cannot tell uncancelled_mass from a glove law with an omega^2 term" in n
-        for n in result.limitations
-    )
+    assert [e.effect for e in result.left_out] == ["glove_viscoelasticity"]
+    assert 355.0 <= result.left_out[0].parameters["f_mx"] <= 512.0
+    assert "glove_viscoelasticity explains the data better" in result.rejected["uncancelled_mass"]
 
 
 def _maxwell_glove(model, k_mx: float, f_mx_hz: float):
     """`model` whose glove law has a Maxwell branch ``k i w tau / (1 + i w tau)`` (a relaxation
-    at `f_mx_hz`): not the form of any candidate (the rival ``glove_relaxation`` has it)."""
+    at `f_mx_hz`): the form of the glove candidate's relaxation term, written out here."""
     table = ParameterTable([])
 
     def transform(omega, k_g, p):
@@ -561,27 +584,25 @@ def test_an_over_cancelled_apparent_mass_rig_is_a_mass_at_the_palm_exactly():
 
 
 @pytest.mark.slow
-def test_a_glove_relaxing_above_its_stiffness_test_is_not_named_a_mass():
+def test_a_glove_relaxing_above_its_stiffness_test_is_named_its_relaxation_not_a_mass():
     # a Maxwell branch of 3 kN/m relaxing at 800 Hz, above the stiffness test's 400 Hz: the
     # transmissibility's top rises; an interface mass on a contact resonance near 900 Hz and a
-    # fixture mass bending the calibrated hand fitted it, named at 1.0 and 0.83; against their
-    # rival, the glove relaxing there, neither is named
+    # fixture mass bending the calibrated hand fitted it (named at 1.0 and 0.83 before the
+    # glove candidate had a relaxation); now the glove's relaxation is named, with its values
     result = diagnose(noisy(spectra(_maxwell_glove(paper_model(), 3000.0, 800.0)), 5))
-    named = {e.effect for e in result.left_out}
-    assert not named & {"interface_mass", "uncancelled_mass"}, named
-    assert result.verdict != "explained"
-    # with 8 g left in the apparent-mass rig as well, and the branch (6 kN/m) at 1 kHz: the
-    # fixture mass is named, and the interface mass that took the glove's stiffening (a 7 g
-    # adapter on a contact resonance near 1.3 kHz; named at 1.0, verdict explained) is at best
-    # even odds against the rival
+    assert [e.effect for e in result.left_out] == ["glove_viscoelasticity"]
+    fitted = result.left_out[0].parameters
+    assert fitted["k_mx"] == pytest.approx(3000.0, rel=0.15)
+    assert fitted["f_mx"] == pytest.approx(800.0, rel=0.1)
+    # with 8 g left in the apparent-mass rig as well, and the branch (6 kN/m) at 1 kHz: both
+    # are found, and the interface mass that took the glove's stiffening (a 7 g adapter on a
+    # contact resonance near 1.3 kHz, named at 1.0 once) is not named
     truth = _maxwell_glove(extensions.get("uncancelled_mass").apply(paper_model()), 6000, 1000)
     result = diagnose(noisy(spectra(truth, {"m_ua": 0.008}), 5))
-    named = {e.effect: e.probability for e in result.left_out}
-    assert "uncancelled_mass" in named and named.get("interface_mass", 0.0) <= 0.5 + 1e-6
-    assert result.verdict != "explained"
-    assert any(
-        "cannot tell interface_mass from a glove material relaxing" in n for n in result.limitations
-    ) or "glove material relaxing" in result.rejected.get("interface_mass", "")
+    named = {e.effect: e for e in result.left_out}
+    assert set(named) == {"glove_viscoelasticity", "uncancelled_mass"}, result.rejected
+    assert named["uncancelled_mass"].parameters["m_ua"] == pytest.approx(0.008, rel=0.05)
+    assert named["glove_viscoelasticity"].parameters["f_mx"] == pytest.approx(1000.0, rel=0.1)
 
 
 @pytest.mark.slow

@@ -61,6 +61,12 @@ TABLE = [
     ("glove_viscoelasticity", {"k_frac": 800.0, "beta_frac": 0.25}, 0.05),
     ("glove_viscoelasticity", {"k_frac": 5000.0, "beta_frac": 0.1}, 0.05),
     ("glove_viscoelasticity", {"k_frac": -400.0, "beta_frac": 0.5}, 0.05),
+    ("glove_viscoelasticity", {"k_mx": 1500.0, "f_mx": 45.0}, 0.05),
+    (
+        "glove_viscoelasticity",
+        {"k_frac": 600.0, "beta_frac": 0.45, "k_mx": 900.0, "f_mx": 120.0},
+        0.1,
+    ),
     ("interface_mass", {"m_i": 0.017}, 0.02),
     ("interface_mass", {"m_i": 0.003}, 0.05),
     ("interface_mass", {"m_i": 0.011, "h_c": 3e-6, "c_c": 40.0}, 0.1),

@@ -156,3 +156,24 @@ def test_impedance_model_on_different_grids():
     np.testing.assert_allclose(tr.values, transmissibility(MODEL, f1), rtol=1e-2)
     with pytest.raises(ValueError, match="expected an apparent_mass"):
         impedance_transmissibility(k, k)
+
+
+def test_maxwell_branch_closed_form_and_limits():
+    from app.physics.glove import maxwell_branch, standard_linear_solid
+
+    k, f_hz = 1500.0, 40.0
+    # at its relaxation frequency, k i / (1 + i) = k (1 + i) / 2: storage and loss both k / 2
+    at = maxwell_branch(2 * np.pi * f_hz, k, f_hz)
+    assert at.real == pytest.approx(k / 2) and at.imag == pytest.approx(k / 2)
+    # omega -> 0: storage k (omega tau)^2, loss k omega tau; omega -> infinity: the spring k
+    omega_tau = 1e-4
+    low = maxwell_branch(2 * np.pi * f_hz * omega_tau, k, f_hz)
+    assert low.real == pytest.approx(k * omega_tau**2, rel=1e-6)
+    assert low.imag == pytest.approx(k * omega_tau, rel=1e-6)
+    assert maxwell_branch(2 * np.pi * f_hz * 1e6, k, f_hz) == pytest.approx(k, rel=1e-5)
+    # the standard linear solid is the Kelvin-Voigt glove with that branch in parallel
+    omega = np.geomspace(1.0, 1e4, 7)
+    p = {"k4": 1379.0, "c4": 4.12, "kz": k, "fz_hz": f_hz}
+    tau = 1 / (2 * np.pi * f_hz)
+    expected = 1379.0 + 1j * omega * 4.12 + k * 1j * omega * tau / (1 + 1j * omega * tau)
+    assert np.allclose(standard_linear_solid(omega, p), expected, rtol=1e-12)

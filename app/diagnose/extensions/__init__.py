@@ -88,6 +88,11 @@ Optionally:
 ``channel``
     ``{parameter: quantity}`` for a parameter that acts on that measured quantity only (a
     sensor or fixture in its measurement chain).
+``terms``
+    ``{term: parameters}``: independent terms of one law (a glove's fractional term and its
+    relaxation), each of which acts alone; the search treats them as the channels of a
+    channel-wise effect (a term within its noise of the null, or fitted implausibly, while
+    another is not, is fixed at its null and not counted).
 ``depends``
     ``{parameter: size}``: the parameter acts only while the parameter `size` is away from its
     null (a wrist stiffness without an arm mass, a resonance's Q without the resonance); with
@@ -290,6 +295,9 @@ def _check_declarations(label: str, module: ModuleType) -> None:
     for name, quantity in getattr(module, "channel", {}).items():
         if name not in params or quantity not in module.signature:
             fail(f"channel[{name!r}] = {quantity!r} needs a parameter and a signature quantity")
+    members = [n for group in getattr(module, "terms", {}).values() for n in group]
+    if not set(members) <= params or len(members) != len(set(members)):
+        fail(f"terms must share out some of its parameters ({', '.join(module.PARAMETERS)})")
     for name, size in getattr(module, "depends", {}).items():
         if name not in params or size not in params or name == size:
             fail(f"depends[{name!r}] = {size!r} must name two different parameters")
