@@ -381,11 +381,7 @@ def _undecided(result: Search, limitations: list[str]) -> bool:
 
 def _split(result: Search) -> str:
     """Say which candidate sets carry the weight when none is named, and why none is."""
-    weight: dict[tuple[str, ...], float] = {}
-    for d in (result.probability, result.unknown):
-        for s, w in d.items():
-            if s and s not in result.implausible:
-                weight[s] = weight.get(s, 0.0) + w
+    weight = {s: w for s, w in result.set_weights().items() if s}
     best = sorted(weight.items(), key=lambda item: -item[1])[:3]
     listed = "; ".join(f"{' + '.join(s)} (probability {w:.2f})" for s, w in best if w >= 0.01)
     if all(w < NAMED_INCLUSION for _, w in best):

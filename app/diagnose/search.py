@@ -402,12 +402,20 @@ class Search:
         """Return the weight of physics outside the candidates (any set plus it)."""
         return float(sum(self.unknown.values()))
 
+    def set_weights(self) -> dict[tuple[str, ...], float]:
+        """Return ``{effects: weight}`` of each set as the explanation, whole or with physics
+        outside the candidates (the two summed); the implausible sets are left out: they name
+        no physics, they are physics outside the candidates."""
+        weights = dict(self.probability)
+        for s, w in self.unknown.items():
+            if s not in self.implausible:
+                weights[s] = weights.get(s, 0.0) + w
+        return weights
+
     def rival_probability(self) -> float:
-        """Return the weight of the hypotheses naming an effect the chosen set does not (an
-        implausible set names none: it is physics outside the candidates)."""
-        unknown = ((s, w) for s, w in self.unknown.items() if s not in self.implausible)
-        both = (*self.probability.items(), *unknown)
-        return float(sum(w for s, w in both if set(s) - set(self.chosen.effects)))
+        """Return the weight of the hypotheses naming an effect the chosen set does not."""
+        chosen = set(self.chosen.effects)
+        return float(sum(w for s, w in self.set_weights().items() if set(s) - chosen))
 
 
 def _unit(unit: str) -> str:

@@ -25,8 +25,9 @@ changes the dynamic stiffness and the transmissibility in magnitude and phase, b
 power law has no band; a relaxation may lie anywhere in or above the tested band). All four
 are identifiable from the dynamic stiffness, or from a transmissibility with the apparent mass
 (which fixes the hand, so that the glove follows from the transmissibility); ``beta_frac``
-acts only with a non-zero ``k_frac``, ``f_mx`` only with a non-zero ``k_mx`` (a fit that needs
-one form only is weighed with the other at its null too: the nested submodel).
+acts only with a non-zero ``k_frac``, ``f_mx`` only with a non-zero ``k_mx``. The two are
+independent ``terms``: one that the data do not need, or that fits only bent to something else,
+is fixed at its null and not counted (the search treats terms as channels).
 Null: ``k_frac = 0``, ``k_mx = 0`` (the Kelvin-Voigt glove exactly).
 
 Ranges: ``k_frac`` -20 to +200 kN/m, plausible -10 to +100 kN/m: glove materials loaded by a
