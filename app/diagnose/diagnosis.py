@@ -434,6 +434,44 @@ def _arm_or_tissue(result: Search, evidence: Evidence, limitations: list[str]) -
     return True
 
 
+def _delay_or_fixture_mass(result: Search, limitations: list[str]) -> None:
+    """Say why a delay in the stiffness channel and fixture mass in its rig are not told apart.
+
+    A Kelvin-Voigt glove measured through a channel delayed by ``tau`` reads ``K e^{-i omega
+    tau} = k4 + omega^2 c4 tau + i omega (c4 - k4 tau) + O((omega tau)^2)``: to first order in
+    ``omega tau`` a fixture mass ``m_uk = -c4 tau`` (``K - omega^2 m_uk``) with the glove's
+    damping shifted by ``-k4 tau``, which the refitted ``c4`` takes up. Where the data hold both
+    at real weight (each set at least ``1 - EXPLAINED_PROBABILITY``, the same other effects),
+    the choice rests on the higher-order terms, which grow where ``omega tau`` nears 1.
+    """
+    doubt = 1.0 - EXPLAINED_PROBABILITY
+
+    def heaviest(effect: str, name: str):
+        sets = [
+            (w, s) for s, w in result.probability.items()
+            if effect in s and name in result.fits[s].free
+        ]  # fmt: skip
+        return max(sets) if sets else (0.0, ())
+
+    w_d, delay = heaviest("sensor_delay", "tau_ks")
+    w_m, mass = heaviest("uncancelled_mass", "m_uk")
+    if min(w_d, w_m) < doubt or set(delay) - {"sensor_delay"} != set(mass) - {"uncancelled_mass"}:
+        return
+    d = result.fits[delay].values
+    tau, c4 = d["tau_ks"], d["c4"]
+    f_half = 0.5 / (2 * np.pi * abs(tau))
+    limitations.append(
+        "A delay in the glove dynamic-stiffness channel and fixture mass left in its rig change "
+        "a Kelvin-Voigt glove alike: K e^(-i omega tau) = k4 + omega^2 c4 tau + i omega (c4 - "
+        "k4 tau) to first order in omega tau, a fixture mass of -c4 tau with the glove's damping "
+        f"shifted (here tau_ks = {tau * 1e6:.3g} us with c4 = {c4:.3g} N*s/m gives "
+        f"{-c4 * tau * 1e3:.3g} g; the fitted m_uk is {result.fits[mass].values['m_uk'] * 1e3:.3g} "
+        f"g). They part only where omega tau is no longer small (0.5 at {f_half:.3g} Hz): "
+        "measure the stiffness to higher frequency, or a rigid calibration mass in the same "
+        "rig, to tell them apart."
+    )
+
+
 def _rivalled(result: Search, limitations: list[str]) -> bool:
     """Return whether a rival of a chosen effect leaves it in doubt (its capped probability
     below `EXPLAINED_PROBABILITY`), saying what the rival is (`app.diagnose.search._rival`)."""
@@ -542,6 +580,7 @@ def diagnose(
             if not any(rival in a["effects"] for a in alternatives):
                 sets = [(w, s) for s, w in result.probability.items() if rival in s]
                 alternatives += _alternatives(result, [max(sets)[1]] if sets else [])
+        _delay_or_fixture_mass(result, limitations)
         undecided = _rivalled(result, limitations) or undecided
         for e, reason in result.replaced.items():
             limitations.append(f"{e}: {reason}.")

@@ -516,6 +516,16 @@ def _outside_plausible(
     null = extensions.null(module).get(name)
     if weak and null is not None and (null <= v < lo or hi < v <= null):
         return ""
+    # within two standard errors of the range and beyond two of its null, the data show the
+    # effect and do not put it outside the range (consistent with its null, it is too weak to
+    # tell what it is: outside)
+    stderr = f.summary.stderr.get(name, np.inf)
+    if (
+        np.isfinite(stderr)
+        and min(abs(v - lo), abs(v - hi)) < 2 * stderr
+        and (null is None or abs(v - null) > 2 * stderr)
+    ):
+        return ""
     unit = _unit(module.PARAMETERS[name].unit)
     return f"{name} = {v:.4g}{unit} is outside the plausible {lo:g}-{hi:g}{unit}"
 

@@ -1,6 +1,8 @@
 """The diagnosis's honesty rules: a delay must be a delay, probabilities under misspecification."""
 
 import dataclasses
+import re
+import types
 
 import numpy as np
 import pytest
@@ -15,6 +17,7 @@ from app.diagnose.search import (
     NAMED_INCLUSION,
     RHO_MAX,
     START_STEPS,
+    _outside_plausible,
     _rival,
     _Searcher,
     _slopes_agree,
@@ -649,3 +652,39 @@ def test_candidates_that_share_the_weight_are_listed_when_none_is_named(monkeypa
     assert "sensor_delay (probability 0.4" in split[0]
     assert "uncancelled_mass (probability 0.5" in split[0]
     assert f"{NAMED_INCLUSION:.2f} a name needs" in split[0]
+
+
+@pytest.mark.slow
+def test_a_stiffness_channel_delay_and_a_rig_mass_are_told_apart_only_at_high_frequency():
+    # an order-4 Butterworth filter (group delay 2.61 / omega_c, 171 us) in the reference
+    # channel of the dynamic stiffness, 6-8 % noise: to first order in omega tau the delay is a
+    # fixture mass -c4 tau on the Kelvin-Voigt glove, so that both fit alike; the diagnosis
+    # names neither and says why, with a fixture mass the delay predicts within 10 % of the
+    # one fitted
+    record, data = build_case("noise", 4, 6)
+    assert "Butterworth" in record["description"] and "dynamic stiffness" in record["description"]
+    result = diagnose(data)
+    assert not result.left_out
+    (text,) = [t for t in result.limitations if t.startswith("A delay in the glove dynamic")]
+    predicted, fitted = (float(x) for x in re.findall(r"([-\d.]+) g", text))
+    assert predicted == pytest.approx(fitted, rel=0.1)
+    assert predicted > 0  # a lead in the reference channel reads as a mass, not a lighter rig
+
+
+@pytest.mark.parametrize(
+    ("h_c", "stderr", "plausible"),
+    [
+        (1.1e-5, 1e-6, True),  # 1 sd beyond the plausible 1e-5 m/N, 11 sd from the rigid null
+        (1.1e-5, 4e-7, False),  # 2.5 sd beyond it: the data put it outside
+        (1.1e-5, 6e-6, False),  # within 2 sd of the range, but of the null too
+        (8e-6, 1e-4, True),  # inside the range, whatever the error
+    ],
+)
+def test_a_value_is_implausible_only_beyond_its_errors(h_c, stderr, plausible):
+    module = extensions.get("interface_mass")
+    assert module.plausible["h_c"] == (0.0, 1e-5) and extensions.null(module)["h_c"] == 0.0
+    fit = types.SimpleNamespace(
+        values={"h_c": h_c}, summary=types.SimpleNamespace(stderr={"h_c": stderr})
+    )
+    reason = _outside_plausible(module, fit, "h_c")
+    assert (reason == "") == plausible, reason
