@@ -11,6 +11,8 @@ import numpy as np
 __all__ = ["Parameter", "ParameterTable", "check_freq_hz"]
 
 _NON_NEGATIVE = frozenset({"stiffness", "damping", "mass", "length", "time"})
+#: What a parameter value may be: a number, or an array of them (a vectorised sweep).
+_NUMBERS = (int, float, np.floating, np.integer, np.ndarray)
 
 
 @dataclass(frozen=True)
@@ -50,7 +52,8 @@ class Parameter:
             finite, negative = math.isfinite(value), value < 0
         else:
             v = np.asarray(value, dtype=float)
-            finite, negative = bool(np.all(np.isfinite(v))), bool(np.any(v < 0))
+            finite = bool(np.isfinite(v).all())
+            negative = self.kind in _NON_NEGATIVE and finite and bool((v < 0).any())
         if not finite:
             raise ValueError(f"parameter {self.name} = {value!r} is not finite")
         if negative and self.kind in _NON_NEGATIVE:
@@ -69,6 +72,7 @@ class ParameterTable(Mapping[str, Parameter]):
             if p.name in self._params:
                 raise ValueError(f"parameter {p.name} is defined twice")
             self._params[p.name] = p
+        self._defaults = {name: p.default for name, p in self._params.items()}
 
     def __getitem__(self, name: str) -> Parameter:
         return self._params[name]
@@ -85,7 +89,7 @@ class ParameterTable(Mapping[str, Parameter]):
 
     def defaults(self) -> dict[str, float]:
         """Return ``{name: default}`` for every parameter."""
-        return {name: p.default for name, p in self._params.items()}
+        return dict(self._defaults)
 
     def resolve(self, values: Mapping[str, object] | None = None) -> dict[str, object]:
         """Merge `values` over the defaults, refusing unknown names and bad values.
@@ -93,17 +97,20 @@ class ParameterTable(Mapping[str, Parameter]):
         Values may be floats or numpy arrays (for vectorised parameter sweeps; they must
         broadcast against each other).
         """
-        out: dict[str, object] = self.defaults()
+        out: dict[str, object] = dict(self._defaults)
         for name, value in (values or {}).items():
-            if name not in self._params:
+            param = self._params.get(name)
+            if param is None:
                 known = ", ".join(self._params)
                 raise ValueError(f"unknown parameter {name!r}; known parameters: {known}")
-            if isinstance(value, bool) or not isinstance(
-                value, (int, float, np.floating, np.integer, np.ndarray)
-            ):
+            if isinstance(value, bool) or not isinstance(value, _NUMBERS):
                 raise ValueError(f"parameter {name} = {value!r} is not a number")
-            self._params[name].check(value)
-            out[name] = float(value) if np.ndim(value) == 0 else np.asarray(value, float)
+            if isinstance(value, np.ndarray):
+                value = float(value) if value.ndim == 0 else value.astype(float, copy=False)
+            else:
+                value = float(value)
+            param.check(value)
+            out[name] = value
         return out
 
 
