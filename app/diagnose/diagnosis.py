@@ -449,7 +449,7 @@ def _delay_or_fixture_mass(result: Search, limitations: list[str]) -> None:
     def heaviest(effect: str, name: str):
         sets = [
             (w, s) for s, w in result.probability.items()
-            if effect in s and name in result.fits[s].free
+            if effect in s and s in result.fits and name in result.fits[s].free
         ]  # fmt: skip
         return max(sets) if sets else (0.0, ())
 
@@ -459,6 +459,8 @@ def _delay_or_fixture_mass(result: Search, limitations: list[str]) -> None:
         return
     d = result.fits[delay].values
     tau, c4 = d["tau_ks"], d["c4"]
+    if tau == 0:
+        return
     f_half = 0.5 / (2 * np.pi * abs(tau))
     limitations.append(
         "A delay in the glove dynamic-stiffness channel and fixture mass left in its rig change "
