@@ -434,6 +434,13 @@ def _arm_or_tissue(result: Search, evidence: Evidence, limitations: list[str]) -
     return True
 
 
+def _heaviest(result: Search, keep) -> tuple[float, tuple[str, ...]]:
+    """Return ``(weight, effects)`` of the heaviest weighed set for which `keep` is true, or
+    ``(0.0, ())`` when there is none."""
+    sets = [(w, s) for s, w in result.probability.items() if keep(s)]
+    return max(sets) if sets else (0.0, ())
+
+
 def _delay_or_fixture_mass(result: Search, limitations: list[str]) -> None:
     """Say why a delay in the stiffness channel and fixture mass in its rig are not told apart.
 
@@ -445,16 +452,8 @@ def _delay_or_fixture_mass(result: Search, limitations: list[str]) -> None:
     the choice rests on the higher-order terms, which grow where ``omega tau`` nears 1.
     """
     doubt = 1.0 - EXPLAINED_PROBABILITY
-
-    def heaviest(effect: str, name: str):
-        sets = [
-            (w, s) for s, w in result.probability.items()
-            if effect in s and s in result.fits and name in result.fits[s].free
-        ]  # fmt: skip
-        return max(sets) if sets else (0.0, ())
-
-    w_d, delay = heaviest("sensor_delay", "tau_ks")
-    w_m, mass = heaviest("uncancelled_mass", "m_uk")
+    w_d, delay = _heaviest(result, lambda s: "tau_ks" in result.fits[s].free)
+    w_m, mass = _heaviest(result, lambda s: "m_uk" in result.fits[s].free)
     if min(w_d, w_m) < doubt or set(delay) - {"sensor_delay"} != set(mass) - {"uncancelled_mass"}:
         return
     d = result.fits[delay].values
@@ -580,8 +579,8 @@ def diagnose(
             undecided = True
             rival = ({"arm_inertia", "tissue_layer"} - set(result.order)).pop()
             if not any(rival in a["effects"] for a in alternatives):
-                sets = [(w, s) for s, w in result.probability.items() if rival in s]
-                alternatives += _alternatives(result, [max(sets)[1]] if sets else [])
+                _, heaviest = _heaviest(result, lambda s: rival in s)
+                alternatives += _alternatives(result, [heaviest] if heaviest else [])
         _delay_or_fixture_mass(result, limitations)
         undecided = _rivalled(result, limitations) or undecided
         for e, reason in result.replaced.items():

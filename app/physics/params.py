@@ -52,8 +52,7 @@ class Parameter:
             finite, negative = math.isfinite(value), value < 0
         else:
             v = np.asarray(value, dtype=float)
-            finite = bool(np.isfinite(v).all())
-            negative = self.kind in _NON_NEGATIVE and finite and bool((v < 0).any())
+            finite, negative = bool(np.isfinite(v).all()), bool((v < 0).any())
         if not finite:
             raise ValueError(f"parameter {self.name} = {value!r} is not finite")
         if negative and self.kind in _NON_NEGATIVE:

@@ -25,19 +25,23 @@ TRACE_Y = """([div, uid]) => {
   return trace ? Array.from(trace.y) : null;
 }"""
 
+#: JS: a promise of the time [ms] of a plot's next ``plotly_afterplot``.
+_AFTERPLOT = """const afterplot = (gd) => new Promise((resolve) => {
+    const done = () => {
+      gd.removeListener("plotly_afterplot", done);
+      resolve(performance.now());
+    };
+    gd.on("plotly_afterplot", done);
+  });"""
+
 #: JS: move a slider to each position in turn; time from the input event to the TR redraw.
 LATENCY = """async ([name, positions]) => {
+  AFTERPLOT
   const gd = document.getElementById("plot-transmissibility");
   const slider = document.querySelector(`input[type=range][name="${name}"]`);
   const times = [];
   for (const position of positions) {
-    const drawn = new Promise((resolve) => {
-      const done = () => {
-        gd.removeListener("plotly_afterplot", done);
-        resolve(performance.now());
-      };
-      gd.on("plotly_afterplot", done);
-    });
+    const drawn = afterplot(gd);
     const t0 = performance.now();
     slider.value = String(position);
     slider.dispatchEvent(new Event("input", { bubbles: true }));
@@ -45,22 +49,17 @@ LATENCY = """async ([name, positions]) => {
     await new Promise((resolve) => setTimeout(resolve, 350));  // let the other redraws settle
   }
   return times;
-}"""
+}""".replace("AFTERPLOT", _AFTERPLOT)
 
 
 #: The same redraw without the request: every trace of the plot given back to `Plotly.react`
 #: with its values changed by a part in 1e9, so that Plotly redraws them as after a slider move.
 REDRAW = """async ([id, n]) => {
+  AFTERPLOT
   const gd = document.getElementById(id);
   const times = [];
   for (let i = 1; i <= n; i++) {
-    const drawn = new Promise((resolve) => {
-      const done = () => {
-        gd.removeListener("plotly_afterplot", done);
-        resolve(performance.now());
-      };
-      gd.on("plotly_afterplot", done);
-    });
+    const drawn = afterplot(gd);
     const scale = (v) => v * (1 + 1e-9 * i);
     const data = gd.data.map((t) => ({ ...t, y: t.y && Array.from(t.y, scale) }));
     const t0 = performance.now();
@@ -69,7 +68,7 @@ REDRAW = """async ([id, n]) => {
     await new Promise((resolve) => setTimeout(resolve, 100));
   }
   return times;
-}"""
+}""".replace("AFTERPLOT", _AFTERPLOT)
 
 
 def upload_files(page, files) -> None:
@@ -206,10 +205,11 @@ def test_upload_then_sliders_move_tr_within_100_ms(page, server, spectrum_files)
     # with the run queue per core (the 1-minute load average), never below the target itself.
     redraw = statistics.median(page.evaluate(REDRAW, ["plot-transmissibility", 9]))
     budget = 100.0 * max(1.0, os.getloadavg()[0] / (os.cpu_count() or 1))
-    added = statistics.median(times) - redraw
+    median = statistics.median(times)
+    added = median - redraw
     print(
         f"slider-to-TR-redraw latency [ms]: warm-up {warm_up:.1f}, {[round(t, 1) for t in times]}"
-        f"; median {statistics.median(times):.1f}, of which the redraw {redraw:.1f}; added "
+        f"; median {median:.1f}, of which the redraw {redraw:.1f}; added "
         f"{added:.1f}, budget {budget:.0f}"
     )
     assert added < budget, (times, redraw)
