@@ -133,8 +133,12 @@ def format_report(diagnosis) -> str:
         lines.append(f"     {e.explanation}")
     if diagnosis.unexplained:
         lines.append("Not explained by any known effect:")
+        features: dict[str, list] = {}  # the bands of one feature share its description
         for r in diagnosis.unexplained:
-            lines.append(f"  - the model {describe_mismatch(r.mismatch)}: {r.shape.description}")
+            features.setdefault(r.shape.description, []).append(r.mismatch)
+        for description, group in features.items():
+            lines.append(f"  - {description}:")
+            lines.extend(f"      the model {describe_mismatch(m)}" for m in group)
     if diagnosis.alternatives:
         lines.append("Rival explanations:")
         for x in diagnosis.alternatives:

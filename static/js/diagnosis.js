@@ -54,6 +54,25 @@ export function mismatchSentence(m) {
   return `${capital(what)}, ${band(m)}: ${kind} (by ${size}; ${formatValue(m.significance, 2)} σ).`;
 }
 
+/**
+ * One sentence per unexplained feature: the bands of one feature (its magnitude and phase,
+ * overlapping bands of one quantity) share its shape's description, strongest band first.
+ */
+export function unexplainedSentences(unexplained) {
+  const features = new Map();
+  for (const u of unexplained) {
+    const key = u.description;
+    if (!features.has(key)) features.set(key, []);
+    features.get(key).push(u);
+  }
+  return [...features.values()].map((group) => {
+    const bands = group.map(band).join(", ");
+    const sigma = formatValue(Math.max(...group.map((u) => u.significance)), 2);
+    const where = group.length > 1 ? `bands ${bands}; up to ${sigma} σ` : `${bands}; ${sigma} σ`;
+    return `${capital(group[0].description)} (${where}).`;
+  });
+}
+
 /** "k1 = 2500 N/m (95 %: 2100–2900)" with the unit of `spec(name)` and the interval if known. */
 function parameterText(name, value, ci, spec) {
   const unit = spec(name) ? spec(name).unit : "";
@@ -137,7 +156,7 @@ export function describeDiagnosis(result, spec, effect = () => null) {
   const unexplained = result.unexplained || [];
   if (unexplained.length) {
     root.append(el("h3", "What remains unexplained"));
-    const ul = list(unexplained.map((u) => `${capital(u.description)} (${band(u)}; ${formatValue(u.significance, 2)} σ).`), "unexplained");
+    const ul = list(unexplainedSentences(unexplained), "unexplained");
     ul.id = "diagnosis-unexplained";
     root.append(ul);
   }

@@ -366,7 +366,12 @@ def test_data_failing_the_sanity_checks_get_no_physics_named():
     failing = [u for u in d["unexplained"] if u["quantity"] == "apparent_mass"]
     assert failing and all(u["description"].startswith("not described") for u in failing)
     assert all(u["shape"] == "other" for u in failing)
-    assert "base refitted to all the data" in format_report(result)
+    report = format_report(result)
+    assert "base refitted to all the data" in report
+    # each unexplained feature once, with every band of it beneath
+    for u in d["unexplained"]:
+        assert report.count(f"  - {u['description']}:") == 1
+    assert report.count("      the model ") == len(d["unexplained"])
 
 
 def test_start_current_outside_the_bounds_names_the_parameter():

@@ -433,6 +433,34 @@ def test_demo_diagnosis_card_adopt_and_undo(page, server):
     assert page.locator("#adopt-note").is_hidden()
 
 
+#: JS: the unexplained list of `describeDiagnosis` for one feature seen in three bands (its
+#: magnitude and phase) and another in one band; returns the list items' texts.
+UNEXPLAINED = """async () => {
+  const { describeDiagnosis } = await import("/static/js/diagnosis.js");
+  const resonance = "a resonance near 466 Hz (Q about 2.7) in the transmissibility";
+  const gain = "a gain offset in the transmissibility at 20-48 Hz: the measurement is 1 % above";
+  const u = (lo, hi, kind, significance, description) => ({
+    quantity: "transmissibility", f_low_hz: lo, f_high_hz: hi, kind, size: 0.1, significance,
+    shape: "resonance", description });
+  const result = { verdict: "unexplained", left_out: [], mismatches: [], alternatives: [],
+    limitations: [], unexplained: [u(456, 800, "phase", 41.4, resonance),
+      u(20, 48, "phase", 5.5, gain), u(360, 716, "magnitude_under", 28.1, resonance),
+      u(288, 452, "phase", 19.5, resonance)] };
+  const root = describeDiagnosis(result, () => null);
+  return [...root.querySelectorAll("#diagnosis-unexplained li")].map((li) => li.textContent);
+}"""
+
+
+def test_unexplained_features_are_listed_once_with_their_bands(page, server):
+    open_app(page, server)
+    items = page.evaluate(UNEXPLAINED)
+    assert len(items) == 2, items
+    assert items[0].startswith("A resonance near 466 Hz (Q about 2.7) in the transmissibility")
+    assert "bands 456–800 Hz, 360–716 Hz, 288–452 Hz; up to 41 σ" in items[0]
+    assert items[1].startswith("A gain offset in the transmissibility at 20-48 Hz")
+    assert items[1].endswith("(20–48 Hz; 5.5 σ).")
+
+
 def test_iso_rule_is_named_and_switchable(page, server):
     import httpx
 
