@@ -606,6 +606,13 @@ def diagnose(
             Effect(**{**vars(x), "explanation": explain(x, extensions.get(x.effect))})
             for x in left_out
         ]
+        if any(x.scores["held_out_chi2_reduction"] is None for x in left_out):
+            limitations.append(
+                "Too few frequencies for the held-out check (two-fold cross-validation over "
+                "interleaved bands needs each half to hold as many frequencies as the model has "
+                "free parameters): the effects named rest on the information criterion and the "
+                "other acceptance rules alone."
+            )
         if result.untestable:
             limitations.append(
                 "Not tested, as they change none of the supplied measurements: "

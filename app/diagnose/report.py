@@ -48,12 +48,16 @@ def explain(effect, module: ModuleType) -> str:
         else ""
     )
     s = effect.scores
-    held_out = "falls" if s["held_out_chi2_reduction"] > 0 else "rises"
+    reduction = s["held_out_chi2_reduction"]
+    if reduction is None:
+        held_out = "cannot be checked on held-out bands (too few frequencies)"
+    else:
+        change = "falls" if reduction > 0 else "rises"
+        held_out = f"the chi-square of held-out bands {change} by {abs(reduction):.0f}"
     return (
         f"{module.title}: {module.physics} (it changes the {module.measurement}). Without it the "
         f"model {shown}{more}. With it the BIC falls by {-s['delta_bic']:.0f} for "
-        f"{s['parameters_fitted']} added parameters and the chi-square of held-out bands "
-        f"{held_out} by {abs(s['held_out_chi2_reduction']):.0f}. Fitted: {params}.{fixed}"
+        f"{s['parameters_fitted']} added parameters and {held_out}. Fitted: {params}.{fixed}"
     )
 
 

@@ -51,7 +51,8 @@ b. *identifiability*: it has at least one identifiable parameter (above);
 c. *held-out evidence*: two-fold cross-validation over interleaved 1/6-octave bands (each fold
    refined from the full fit for `CV_STEPS` steps, within `CV_RADIUS` of it) must not be
    against it: the held-out chi-square may not rise by more than `CV_TOLERANCE` noise standard
-   deviations;
+   deviations (not made where a fold holds fewer frequencies than the set's free
+   parameters: a third-octave transmissibility alone);
 d. *no quantity worse*: the set may not fit a supplied quantity worse than the calibrated base
    beyond noise (more than ``3 sqrt(2 n_q)`` in chi-square) where the null does not; nor may
    a hand or glove effect fit the measurement of its part (`THROUGH`) worse than the set
@@ -859,8 +860,10 @@ class _Searcher:
         self.fits[s.effects] = result
         return result
 
-    def held_out(self, s: SetFit) -> float:
-        """Return the held-out chi-square of two-fold band cross-validation of set `s`.
+    def held_out(self, s: SetFit) -> float | None:
+        """Return the held-out chi-square of two-fold band cross-validation of set `s`, or
+        None when a fold holds fewer frequencies than `s` has free parameters (sparse data: a
+        third-octave transmissibility alone), where no fold can be fitted on its own.
 
         Each fold refines the full fit locally (a few steps, within `CV_RADIUS` of it), so
         that it stays in the same basin: the score measures how well the fitted shape
@@ -868,6 +871,8 @@ class _Searcher:
         nor where a parameter that only the held-out bands pinned (a palm-arm stiffness at
         its bound) can wander without them.
         """
+        if min(sum(int(m.sum()) for m in fold.values()) for fold in self.folds) < s.k:
+            return None
         key = (s.effects, s.free, s.chi2)
         if key not in self._cv:
             total = 0.0
@@ -1200,11 +1205,18 @@ class _Searcher:
                     f"changes, is fitted worse than without it (chi-square up by {worse:.0f}): "
                     "it bends that part away from its measurement to absorb mismatches elsewhere"
                 )
-        rise = self.held_out(s) - self.held_out(without)
+        rise = held_out_change(self, without, s)
         n_test = sum(self.n_by_quantity.values())
-        if rise > CV_TOLERANCE * np.sqrt(2 * n_test):
+        if rise is not None and rise > CV_TOLERANCE * np.sqrt(2 * n_test):
             return f"its held-out evidence is against it (held-out chi-square rises by {rise:.0f})"
         return ""
+
+
+def held_out_change(sr: _Searcher, small: SetFit, large: SetFit) -> float | None:
+    """Return the held-out chi-square of `large` minus that of `small` (`_Searcher.held_out`),
+    None when the data are too sparse for either to be cross-validated."""
+    a, b = sr.held_out(small), sr.held_out(large)
+    return None if a is None or b is None else b - a
 
 
 def _slopes_agree(one: tuple[float, float], other: tuple[float, float]) -> bool:
@@ -1430,13 +1442,14 @@ def _rank(sr: _Searcher, s: SetFit):
         without = sr.without(s, e)
         d_bic = bic_difference(without, s)
         k = s.k - without.k
+        rise = held_out_change(sr, without, s)
         scores[e] = {
             "delta_bic": float(d_bic),
             "delta_aic": float(
                 s.scaled_chi2(s.dispersion) - without.scaled_chi2(s.dispersion) + 2 * k
             ),
             "delta_chi2": float(s.chi2 - without.chi2),
-            "held_out_chi2_reduction": float(sr.held_out(without) - sr.held_out(s)),
+            "held_out_chi2_reduction": None if rise is None else -float(rise),
             "parameters_fitted": k,
         }
         explained[e] = sr.explained_by(e, s)

@@ -276,6 +276,25 @@ def test_out_of_vocabulary_resonance_is_described_not_named():
     check_contract(to_json(result), QUANTITIES)
 
 
+def test_third_octave_transmissibility_alone_is_diagnosed():
+    """ISO 10819 reports a transmissibility in third-octave bands (25-1250 Hz: 18 values), too
+    few for the two-fold held-out check with the hand and the glove free: the diagnosis still
+    runs, says that check was not made, and names the mounting resonance at its frequency."""
+    f = 1000 * 2.0 ** (np.arange(-16, 2) / 3)
+    truth = transducer_resonance(paper_model(), f_r=700.0, q=5.0)
+    clean = {"transmissibility": Spectrum(f, transmissibility(truth, f), "transmissibility")}
+    result = diagnose(noisy(clean, 1, sigma=0.03, sigma_deg=1.5, with_std=False))
+    d = to_json(result)
+    check_contract(d, ("transmissibility",))
+    assert [e["effect"] for e in d["left_out"]] == ["sensor_resonance"]
+    effect = d["left_out"][0]
+    assert effect["evidence"]["held_out_chi2_reduction"] is None
+    assert "cannot be checked on held-out bands" in effect["explanation"]
+    assert any(n.startswith("Too few frequencies for the held-out check") for n in d["limitations"])
+    # the response accelerometer's resonance multiplies the ratio: t_res > 0, 1 / t_res = f_r
+    assert 1 / effect["parameters"]["t_res_tr"] == pytest.approx(700.0, rel=0.1)
+
+
 def test_noise_free_input_gives_finite_scores_and_the_floor_warning():
     clean = spectra(paper_model())
     result = diagnose(clean)

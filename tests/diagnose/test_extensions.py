@@ -52,6 +52,8 @@ def test_metadata_valid(module):
     assert "Null" in module.__doc__ and "Reference" in module.__doc__
     assert module.name == module.__name__.rsplit(".", 1)[1]
     assert module.title and module.physics and module.measurement
+    # the report reads "it changes the <measurement>"
+    assert not module.measurement.startswith(("the ", "The ")), module.measurement
     assert module.applies_to in extensions.APPLIES_TO
     assert module.stage in STAGES
     if module.stage in extensions.APPLIES_TO:

@@ -44,7 +44,7 @@ name = "sensor_delay"
 title = "Time delay in a measurement channel"
 stage = "sensor"
 applies_to = "coupling"
-measurement = "the phase of a measured quantity (any of the three)"
+measurement = "phase of a measured quantity (any of the three)"
 physics = (
     "a time delay in one measurement channel (an anti-alias filter or sampling skew) that adds a "
     "phase lag growing linearly with frequency"

@@ -67,7 +67,7 @@ name = "sensor_resonance"
 title = "Transducer mounting resonance in a measurement channel"
 stage = "sensor"
 applies_to = "coupling"
-measurement = "the magnitude and phase of one measured quantity, near and below the resonance"
+measurement = "magnitude and phase of one measured quantity, near and below the resonance"
 physics = (
     "a mounting resonance of a transducer in one measurement channel (a mass on the compliance "
     "of its mount or adapter), which raises the gain and lags the phase towards the resonance"
