@@ -56,6 +56,7 @@ __all__ = [
     "Diagnosis",
     "Effect",
     "Remaining",
+    "check_data",
     "diagnose",
     "start_parameters",
     "rms_relative_error",  # the core's one definition (app.calibrate), re-exported
@@ -213,44 +214,55 @@ def _spectra(model: Model, evidence: Evidence, params: dict) -> dict:
     }
 
 
-def _check_band(evidence: Evidence, quantity: str, band_hz) -> None:
-    """Refuse a calibration band with fewer than 4 frequencies of a quantity, naming it."""
+def _check_band(evidence: Evidence, quantity: str, band_hz, free) -> None:
+    """Refuse a calibration band holding fewer frequencies of a quantity than the parameters
+    calibrated to it (and fewer than 4), naming the quantity, the band and the parameters."""
     lo, hi = band_hz
     s = evidence.spectra[quantity]
-    m = (s.freq_hz >= lo) & (s.freq_hz <= hi)
-    if m.sum() < 4:
+    n = int(((s.freq_hz >= lo) & (s.freq_hz <= hi)).sum())
+    if n < max(4, len(free)):
         raise ValueError(
-            f"{quantity}: fewer than 4 frequencies in the calibration band {lo:g}-{hi:g} Hz "
-            f"(data cover {s.freq_hz[0]:g}-{s.freq_hz[-1]:g} Hz)"
+            f"{quantity}: {n} frequenc{'y' if n == 1 else 'ies'} in the calibration band "
+            f"{lo:g}-{hi:g} Hz (data cover {s.freq_hz[0]:g}-{s.freq_hz[-1]:g} Hz), too few to "
+            f"calibrate the {len(free)} "
+            f"parameters fitted to it ({', '.join(free)}): supply at least {max(4, len(free))} "
+            "frequencies in that band, or choose a band the data cover"
         )
+
+
+def _calibration_steps(supplied) -> list[tuple[str, tuple[str, ...]]]:
+    """Return ``(quantity, parameters calibrated to it)`` in order (module step 2): the hand
+    to its apparent mass, the glove to its stiffness, what has no measurement of its own to
+    the transmissibility."""
+    parts = (("apparent_mass", HAND_FREE), ("dynamic_stiffness", GLOVE_FREE))
+    steps = [(q, free) for q, free in parts if q in supplied]
+    rest = tuple(n for q, free in parts if q not in supplied for n in free)
+    if rest and "transmissibility" in supplied:
+        steps.append(("transmissibility", rest))
+    return steps
+
+
+def check_data(data: Mapping[str, Spectrum], band_hz: tuple[float, float] = (20.0, 200.0)) -> None:
+    """Raise ValueError naming what makes `data` undiagnosable before any fit is made: no
+    measurement, too few frequencies to estimate a quantity's noise, or a calibration band
+    holding too few frequencies for the parameters calibrated to it (a server checks this
+    before it starts a job)."""
+    evidence = gather(data)
+    for quantity, free in _calibration_steps(evidence.spectra):
+        _check_band(evidence, quantity, band_hz, free)
 
 
 def _calibrate_base(model: Model, evidence: Evidence, band_hz, params: dict) -> dict:
     """Calibrate the base as the paper does (module step 2), with `app.calibrate`."""
-    supplied = evidence.spectra
     values = model.resolve(params)
     common = {"band_hz": band_hz, "starts": CALIBRATION_STARTS, "seed": 0, "profile": "none"}
-    # the hand to its apparent mass (starts near the defaults), then the glove to its stiffness
-    steps = (
-        ("apparent_mass", HAND_FREE, {"spread": 0.5}),
-        ("dynamic_stiffness", GLOVE_FREE, {"agree": 2}),
-    )
-    for quantity, free, options in steps:
-        if quantity in supplied:
-            _check_band(evidence, quantity, band_hz)
-            data = {quantity: supplied[quantity]}
-            values = calibrate(model, data, free, params=values, **options, **common).values
-    rest = (HAND_FREE if "apparent_mass" not in supplied else ()) + (
-        GLOVE_FREE if "dynamic_stiffness" not in supplied else ()
-    )
-    if rest and "transmissibility" in supplied:
-        _check_band(evidence, "transmissibility", band_hz)
+    # the hand starts near the defaults; the glove's two starts must agree
+    options = {"apparent_mass": {"spread": 0.5}, "dynamic_stiffness": {"agree": 2}}
+    for quantity, free in _calibration_steps(evidence.spectra):
+        _check_band(evidence, quantity, band_hz, free)
+        data = {quantity: evidence.spectra[quantity]}
         values = calibrate(
-            model,
-            {"transmissibility": supplied["transmissibility"]},
-            rest,
-            params=values,
-            **common,
+            model, data, free, params=values, **options.get(quantity, {}), **common
         ).values
     return dict(values)
 

@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 
 from app.calibrate import DEFAULT_BAND_HZ
-from app.diagnose import Diagnosis, diagnose, start_parameters, to_json
+from app.diagnose import Diagnosis, check_data, diagnose, start_parameters, to_json
 from app.io import spectrum_to_json
 from app.physics import Spectrum, paper_model
 
@@ -45,13 +45,14 @@ def run_diagnosis(
     Raises
     ------
     ValueError
-        A bad band, parameter or start (`check_diagnosis_request`, before the work starts),
-        naming it.
+        A bad band, parameter, start or data (`check_diagnosis_request`, before the work
+        starts), naming it.
     """
     check_diagnosis_request(
         options.get("params"),
         options.get("band_hz", DEFAULT_BAND_HZ),
         options.get("start", "defaults"),
+        data,
     )
     with np.errstate(all="ignore"):
         diagnosis = diagnose(data, paper_model(), progress, **options)
@@ -64,13 +65,18 @@ def check_diagnosis_request(
     params: Mapping[str, float] | None,
     band_hz: tuple[float, float] = DEFAULT_BAND_HZ,
     start: str = "defaults",
+    data: Mapping[str, Spectrum] | None = None,
 ) -> None:
     """Raise ValueError naming a bad parameter, band or start (before a background job
-    starts; with ``start="current"`` a start outside a parameter's bounds too)."""
+    starts; with ``start="current"`` a start outside a parameter's bounds too), and, given
+    the `data`, what makes them undiagnosable (`app.diagnose.check_data`: too few
+    frequencies to estimate a noise, or in the calibration band)."""
     lo, hi = band_hz
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
         raise ValueError(f"band_hz = ({lo:g}, {hi:g}): expected 0 < low < high [Hz]")
     start_parameters(paper_model(), params, start)
+    if data is not None:
+        check_data(data, band_hz)
 
 
 def diagnosis_result(diagnosis: Diagnosis) -> dict:

@@ -1,12 +1,20 @@
 """The whole diagnosis on synthetic data with a known truth, the JSON contract (v2) and the CLI."""
 
 import json
+import re
 
 import numpy as np
 import pytest
 
 from app.cli import main
-from app.diagnose import VERDICTS, Diagnosis, diagnose, rms_relative_error, to_json
+from app.diagnose import (
+    VERDICTS,
+    Diagnosis,
+    check_data,
+    diagnose,
+    rms_relative_error,
+    to_json,
+)
 from app.diagnose.noise import FLOOR_MAGNITUDE
 from app.diagnose.report import format_report
 from app.io import read_spectrum, write_spectrum_csv
@@ -326,6 +334,21 @@ def test_start_option_is_checked():
 def test_no_measurement_is_refused():
     with pytest.raises(ValueError, match="at least one measured spectrum"):
         diagnose({})
+
+
+def test_data_too_sparse_for_the_calibration_band_are_refused_before_any_fit():
+    # 10 log-spaced frequencies 10-400 Hz: 6 in the 20-200 Hz band, for 7 hand parameters
+    f = np.geomspace(10.0, 400.0, 10)
+    data = {"apparent_mass": Spectrum(f, apparent_mass(paper_model(), f), "apparent_mass")}
+    message = (
+        "apparent_mass: 6 frequencies in the calibration band 20-200 Hz (data cover 10-400 Hz), "
+        "too few to calibrate the 7 parameters fitted to it (k1, c1, k2, c2, kr3, cr3, m_ts)"
+    )
+    with pytest.raises(ValueError, match=re.escape(message)):
+        check_data(data)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        diagnose(data)
+    check_data(data, band_hz=(10.0, 400.0))  # the whole range holds all 10
 
 
 def test_band_without_data_is_refused():

@@ -88,6 +88,20 @@ def test_diagnosis_refusals(client, datasets, parameters, status, needle):
     assert needle in str(r.json()["detail"])
 
 
+@pytest.mark.parametrize(
+    ("freq_hz", "needle"),
+    [
+        (np.geomspace(10, 400, 10), "6 frequencies in the calibration band 20-200 Hz"),
+        (np.geomspace(10, 400, 6), "6 frequencies are too few to estimate the noise"),
+    ],
+)  # fmt: skip
+def test_data_too_sparse_to_diagnose_answer_422_before_the_job(client, freq_hz, needle):
+    am = upload_json(client, model_spectrum("apparent_mass", freq_hz))["id"]
+    r = client.post("/api/diagnose", json={"datasets": {"apparent_mass": am}})
+    assert r.status_code == 422, r.text
+    assert needle in str(r.json()["detail"])
+
+
 def test_too_many_jobs_answer_429(tmp_path):
     settings = make_settings(tmp_path, max_pending_jobs=1, shutdown_grace_s=0)
     f = np.linspace(5, 300, 60)

@@ -51,7 +51,7 @@ def start_diagnosis(body: DiagnoseRequest, spectra: SpectraDep, jobs: JobsDep) -
         for q, dataset_id in body.datasets.model_dump(exclude_none=True).items()
     }
     params, band_hz, start = dict(body.parameters), tuple(body.band_hz), body.start
-    check_diagnosis_request(params, band_hz, start)  # refuse now, with 422, not in the job
+    check_diagnosis_request(params, band_hz, start, data)  # refuse now, with 422, not in the job
 
     def job(progress) -> dict:
         diagnosis = run_diagnosis(
