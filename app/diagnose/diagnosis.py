@@ -485,6 +485,35 @@ def _delay_or_fixture_mass(result: Search, limitations: list[str]) -> None:
     )
 
 
+def _preload_or_stiffness_gain(result: Search, limitations: list[str]) -> None:
+    """Say that a named glove preload with equal factors is also a gain error of the stiffness.
+
+    ``glove_preload`` with ``preload_k = preload_c = s`` scales the whole glove law of the
+    transmissibility test by ``s``; a dynamic stiffness measured ``g = 1 / s`` times the glove's
+    (a force or motion transducer's sensitivity, or the specimen's contact area in the
+    mechanical-impedance method, off by that factor) gives the same data exactly: the glove
+    calibrated to it is ``g K``, and the transmissibility test sees ``K``. The two factors count
+    as equal when their 95 % intervals overlap.
+    """
+    if "glove_preload" not in result.order:
+        return
+    chosen = result.chosen
+    ci = chosen.ci95()
+    k, c = chosen.values["preload_k"], chosen.values["preload_c"]
+    (k_lo, k_hi), (c_lo, c_hi) = ci.get("preload_k", (k, k)), ci.get("preload_c", (c, c))
+    if k_lo > c_hi or c_lo > k_hi:
+        return
+    s = 0.5 * (k + c)
+    limitations.append(
+        f"glove_preload scales the glove's storage and loss stiffness alike here (preload_k = "
+        f"{k:.3g} [{k_lo:.3g}, {k_hi:.3g}], preload_c = {c:.3g} [{c_lo:.3g}, {c_hi:.3g}]): that "
+        f"is also exactly a dynamic stiffness measured x{1 / s:.3g} of the glove's, as a force or "
+        "motion transducer sensitivity, or the specimen's contact area, off by that factor would "
+        "give. Check the stiffness rig's calibration (a rigid mass of known weight in it) "
+        "before reading this as the glove compressed differently."
+    )
+
+
 def _rivalled(result: Search, limitations: list[str]) -> bool:
     """Return whether a rival of a chosen effect leaves it in doubt (its capped probability
     below `EXPLAINED_PROBABILITY`), saying what the rival is (`app.diagnose.search._rival`)."""
@@ -595,6 +624,7 @@ def diagnose(
                 alternatives += _alternatives(result, [heaviest] if heaviest else [])
         _delay_or_fixture_mass(result, limitations)
         undecided = _rivalled(result, limitations) or undecided
+        _preload_or_stiffness_gain(result, limitations)
         for e, reason in result.replaced.items():
             limitations.append(f"{e}: {reason}.")
         ci95 = chosen.ci95() if result.order else {}

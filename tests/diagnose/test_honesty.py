@@ -314,6 +314,36 @@ def test_a_glove_scaled_alike_is_not_told_from_a_hand_that_differs_between_tests
         "cannot tell glove_preload from the hand differing between the tests" in n
         for n in result.limitations
     )
+    # and exactly a dynamic stiffness measured 1 / 1.6 of the glove's
+    assert _stiffness_gain(result) == pytest.approx(1 / 1.6, rel=0.03)
+
+
+def _stiffness_gain(result) -> float | None:
+    """The factor of the 'stiffness measured x...' limitation of a named glove preload."""
+    notes = [n for n in result.limitations if n.startswith("glove_preload scales the glove's")]
+    if not notes:
+        return None
+    return float(re.search(r"dynamic stiffness measured x([0-9.]+)", notes[0])[1])
+
+
+def test_a_stiffness_measured_with_a_gain_error_is_said_to_be_one():
+    # the dynamic stiffness read x0.9 (a force sensitivity or a contact area 10 % off): the
+    # transmissibility sees the glove 1 / 0.9 as stiff as calibrated, storage and loss alike
+    def observe(quantity, omega, values, p):
+        return 0.9 * values if quantity == "dynamic_stiffness" else values
+
+    truth = paper_model().extend("ks_gain", ParameterTable([]), observe=observe)
+    result = diagnose(noisy(spectra(truth), 1, sigma=0.03, sigma_deg=1.5, with_std=False))
+    assert result.verdict != "explained"
+    assert [e.effect for e in result.left_out] == ["glove_preload"]
+    assert _stiffness_gain(result) == pytest.approx(0.9, rel=0.03)
+
+
+def test_a_preload_of_unequal_factors_is_not_said_to_be_a_gain_error():
+    truth = extensions.get("glove_preload").apply(paper_model())
+    result = diagnose(noisy(spectra(truth, {"preload_k": 1.8, "preload_c": 1.0}), 5))
+    assert result.top == "glove_preload", (result.verdict, result.rejected)
+    assert _stiffness_gain(result) is None
 
 
 STAND_INS = [
