@@ -492,8 +492,10 @@ def _preload_or_stiffness_gain(result: Search, limitations: list[str]) -> None:
     transmissibility test by ``s``; a dynamic stiffness measured ``g = 1 / s`` times the glove's
     (a force or motion transducer's sensitivity, or the specimen's contact area in the
     mechanical-impedance method, off by that factor) gives the same data exactly: the glove
-    calibrated to it is ``g K``, and the transmissibility test sees ``K``. The two factors count
-    as equal when their 95 % intervals overlap.
+    calibrated to it is ``g K``, and the transmissibility test sees ``K``. Where the glove is
+    much softer than the hand, ``TR = s K / (s K + S) ~ s K / S``: nearly a transmissibility
+    read ``s`` times (an accelerometer's sensitivity). The two factors count as equal when
+    their 95 % intervals overlap.
     """
     if "glove_preload" not in result.order:
         return
@@ -509,8 +511,11 @@ def _preload_or_stiffness_gain(result: Search, limitations: list[str]) -> None:
         f"{k:.3g} [{k_lo:.3g}, {k_hi:.3g}], preload_c = {c:.3g} [{c_lo:.3g}, {c_hi:.3g}]): that "
         f"is also exactly a dynamic stiffness measured x{1 / s:.3g} of the glove's, as a force or "
         "motion transducer sensitivity, or the specimen's contact area, off by that factor would "
-        "give. Check the stiffness rig's calibration (a rigid mass of known weight in it) "
-        "before reading this as the glove compressed differently."
+        "give; and, above the glove-on-hand resonance, where the glove is much softer than the "
+        f"hand (TR = s K / (s K + S) ~ s K / S), nearly a transmissibility read x{s:.3g} (a "
+        "palm-adapter or handle accelerometer's sensitivity off by that factor). Check both "
+        "rigs' calibration (a rigid mass of known weight in the stiffness rig, the two "
+        "accelerometers side by side) before reading this as the glove compressed differently."
     )
 
 

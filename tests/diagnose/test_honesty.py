@@ -339,6 +339,22 @@ def test_a_stiffness_measured_with_a_gain_error_is_said_to_be_one():
     assert _stiffness_gain(result) == pytest.approx(0.9, rel=0.03)
 
 
+def test_a_transmissibility_read_with_a_gain_error_is_not_called_explained():
+    # the palm adapter's accelerometer read x0.93: above the glove-on-hand resonance a glove
+    # softened alike looks the same (TR ~ s K / S); a named preload must say so
+    def observe(quantity, omega, values, p):
+        return 0.93 * values if quantity == "transmissibility" else values
+
+    truth = paper_model().extend("tr_gain", ParameterTable([]), observe=observe)
+    result = diagnose(noisy(spectra(truth), 1, sigma=0.03, sigma_deg=1.5, with_std=False))
+    assert result.verdict != "explained"
+    assert {e.effect for e in result.left_out} <= {"glove_preload"}
+    if result.left_out:
+        note = next(n for n in result.limitations if n.startswith("glove_preload scales"))
+        read = float(re.search(r"nearly a transmissibility read x([0-9.]+)", note)[1])
+        assert read == pytest.approx(0.93, rel=0.05)
+
+
 def test_a_preload_of_unequal_factors_is_not_said_to_be_a_gain_error():
     truth = extensions.get("glove_preload").apply(paper_model())
     result = diagnose(noisy(spectra(truth, {"preload_k": 1.8, "preload_c": 1.0}), 5))
