@@ -315,51 +315,46 @@ def test_a_glove_scaled_alike_is_not_told_from_a_hand_that_differs_between_tests
         for n in result.limitations
     )
     # and exactly a dynamic stiffness measured 1 / 1.6 of the glove's
-    assert _stiffness_gain(result) == pytest.approx(1 / 1.6, rel=0.03)
+    assert _gain_note(result) == pytest.approx(1 / 1.6, rel=0.03)
 
 
-def _stiffness_gain(result) -> float | None:
-    """The factor of the 'stiffness measured x...' limitation of a named glove preload."""
+#: The two readings of the equal-factor preload note (`_preload_or_stiffness_gain`).
+STIFFNESS_READ, TR_READ = "dynamic stiffness measured ", "nearly a transmissibility read "
+
+
+def _gain_note(result, reading: str = STIFFNESS_READ) -> float | None:
+    """The factor `reading` of the equal-factor note of a named glove preload, None without."""
     notes = [n for n in result.limitations if n.startswith("glove_preload scales the glove's")]
-    if not notes:
-        return None
-    return float(re.search(r"dynamic stiffness measured x([0-9.]+)", notes[0])[1])
+    return float(re.search(reading + r"x([0-9.]+)", notes[0])[1]) if notes else None
 
 
-def test_a_stiffness_measured_with_a_gain_error_is_said_to_be_one():
-    # the dynamic stiffness read x0.9 (a force sensitivity or a contact area 10 % off): the
-    # transmissibility sees the glove 1 / 0.9 as stiff as calibrated, storage and loss alike
-    def observe(quantity, omega, values, p):
-        return 0.9 * values if quantity == "dynamic_stiffness" else values
+@pytest.mark.parametrize(
+    ("quantity", "gain", "reading", "rel"),
+    [
+        # exactly: the transmissibility test sees the glove 1 / 0.9 as stiff, storage and loss
+        ("dynamic_stiffness", 0.9, STIFFNESS_READ, 0.03),
+        # nearly: above the glove-on-hand resonance TR ~ s K / S, a glove softened alike
+        ("transmissibility", 0.93, TR_READ, 0.05),
+    ],
+)
+def test_a_measurement_read_with_a_gain_error_is_said_to_be_one(quantity, gain, reading, rel):
+    # a transducer's sensitivity (or the specimen's contact area) off by `gain`: no candidate
+    # is a gain error; a glove preload scaled alike stands in and must say what else it is
+    def observe(q, omega, values, p):
+        return gain * values if q == quantity else values
 
-    truth = paper_model().extend("ks_gain", ParameterTable([]), observe=observe)
+    truth = paper_model().extend("gain", ParameterTable([]), observe=observe)
     result = diagnose(noisy(spectra(truth), 1, sigma=0.03, sigma_deg=1.5, with_std=False))
     assert result.verdict != "explained"
     assert [e.effect for e in result.left_out] == ["glove_preload"]
-    assert _stiffness_gain(result) == pytest.approx(0.9, rel=0.03)
-
-
-def test_a_transmissibility_read_with_a_gain_error_is_not_called_explained():
-    # the palm adapter's accelerometer read x0.93: above the glove-on-hand resonance a glove
-    # softened alike looks the same (TR ~ s K / S); a named preload must say so
-    def observe(quantity, omega, values, p):
-        return 0.93 * values if quantity == "transmissibility" else values
-
-    truth = paper_model().extend("tr_gain", ParameterTable([]), observe=observe)
-    result = diagnose(noisy(spectra(truth), 1, sigma=0.03, sigma_deg=1.5, with_std=False))
-    assert result.verdict != "explained"
-    assert {e.effect for e in result.left_out} <= {"glove_preload"}
-    if result.left_out:
-        note = next(n for n in result.limitations if n.startswith("glove_preload scales"))
-        read = float(re.search(r"nearly a transmissibility read x([0-9.]+)", note)[1])
-        assert read == pytest.approx(0.93, rel=0.05)
+    assert _gain_note(result, reading) == pytest.approx(gain, rel=rel)
 
 
 def test_a_preload_of_unequal_factors_is_not_said_to_be_a_gain_error():
     truth = extensions.get("glove_preload").apply(paper_model())
     result = diagnose(noisy(spectra(truth, {"preload_k": 1.8, "preload_c": 1.0}), 5))
     assert result.top == "glove_preload", (result.verdict, result.rejected)
-    assert _stiffness_gain(result) is None
+    assert _gain_note(result) is None
 
 
 STAND_INS = [
