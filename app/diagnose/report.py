@@ -144,7 +144,11 @@ def format_report(diagnosis) -> str:
             lines.append(f"  - {description}:")
             lines.extend(f"      the model {describe_mismatch(m)}" for m in group)
     if diagnosis.alternatives:
-        lines.append("Rival explanations:")
+        lines.append(
+            "Rival explanations:"
+            if diagnosis.left_out
+            else "Weighed, but none passed the acceptance rules (see Limitations):"
+        )
         for x in diagnosis.alternatives:
             lines.append(
                 f"  - {' + '.join(x['effects'])}: delta BIC {x['delta_bic']:.0f}, "

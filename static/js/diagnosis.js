@@ -163,7 +163,9 @@ export function describeDiagnosis(result, spec, effect = () => null) {
 
   const alternatives = result.alternatives || [];
   if (alternatives.length) {
-    root.append(el("h3", "Alternatives that come close"));
+    // with nothing named, these sets were weighed but failed an acceptance rule
+    root.append(el("h3", leftOut.length ? "Alternatives that come close"
+      : "Weighed, but none passed the acceptance rules"));
     const names = (ids) => ids.map((id) => (effect(id) && effect(id).title) || id).join(" + ");
     const ul = list(alternatives.map((a) => `${names(a.effects)}: probability ${pct(a.probability)}, ΔBIC ${formatValue(a.delta_bic, 3)}.`), "alternatives");
     ul.id = "diagnosis-alternatives";

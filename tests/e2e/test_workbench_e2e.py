@@ -433,8 +433,9 @@ def test_demo_diagnosis_card_adopt_and_undo(page, server):
     assert page.locator("#adopt-note").is_hidden()
 
 
-#: JS: the unexplained list of `describeDiagnosis` for one feature seen in three bands (its
-#: magnitude and phase) and another in one band; returns the list items' texts.
+#: JS: `describeDiagnosis` of a result naming nothing, with one feature seen in three bands (its
+#: magnitude and phase), another in one band and one weighed set; returns the unexplained list
+#: items' texts and the headings.
 UNEXPLAINED = """async () => {
   const { describeDiagnosis } = await import("/static/js/diagnosis.js");
   const resonance = "a resonance near 466 Hz (Q about 2.7) in the transmissibility";
@@ -442,23 +443,29 @@ UNEXPLAINED = """async () => {
   const u = (lo, hi, kind, significance, description) => ({
     quantity: "transmissibility", f_low_hz: lo, f_high_hz: hi, kind, size: 0.1, significance,
     shape: "resonance", description });
-  const result = { verdict: "unexplained", left_out: [], mismatches: [], alternatives: [],
+  const result = { verdict: "unexplained", left_out: [], mismatches: [],
+    alternatives: [{ effects: ["sensor_delay"], delta_bic: -9.8, probability: 0.95 }],
     limitations: [], unexplained: [u(456, 800, "phase", 41.4, resonance),
       u(20, 48, "phase", 5.5, gain), u(360, 716, "magnitude_under", 28.1, resonance),
       u(288, 452, "phase", 19.5, resonance)] };
   const root = describeDiagnosis(result, () => null);
-  return [...root.querySelectorAll("#diagnosis-unexplained li")].map((li) => li.textContent);
+  const texts = (selector) => [...root.querySelectorAll(selector)].map((n) => n.textContent);
+  return { items: texts("#diagnosis-unexplained li"), headings: texts("h3") };
 }"""
 
 
 def test_unexplained_features_are_listed_once_with_their_bands(page, server):
     open_app(page, server)
-    items = page.evaluate(UNEXPLAINED)
+    shown = page.evaluate(UNEXPLAINED)
+    items = shown["items"]
     assert len(items) == 2, items
     assert items[0].startswith("A resonance near 466 Hz (Q about 2.7) in the transmissibility")
     assert "bands 456–800 Hz, 360–716 Hz, 288–452 Hz; up to 41 σ" in items[0]
     assert items[1].startswith("A gain offset in the transmissibility at 20-48 Hz")
     assert items[1].endswith("(20–48 Hz; 5.5 σ).")
+    # nothing named: the weighed sets are not offered as alternatives to an explanation
+    assert "Weighed, but none passed the acceptance rules" in shown["headings"]
+    assert "Alternatives that come close" not in shown["headings"]
 
 
 def test_iso_rule_is_named_and_switchable(page, server):
