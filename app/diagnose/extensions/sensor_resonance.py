@@ -115,7 +115,6 @@ PARAMETERS = ParameterTable(
                 f"share of the damping in the numerator (1 mounted, 0 seismic), "
                 f"{q.replace('_', ' ')}",
                 "other",
-                False,  # a share: linear
             ),
         )
     ]
