@@ -533,11 +533,10 @@ def _outside_plausible(
 
 def _pinned(module: ModuleType | extensions.Rival, f: _Fit, name: str) -> str:
     """Return why the fitted `name` of `module` (a mass, delay or shape parameter: a
-    stiffness or damping may run to a bound, a rigid or undamped limit is physical, and so is
-    either bound of a form, ``forms``) is pinned at a bound away from its null, or empty."""
+    stiffness or damping may run to a bound, a rigid or undamped limit is physical) is pinned
+    at a bound away from its null, or empty."""
     parameter = module.PARAMETERS[name]
-    physical = parameter.kind in ("stiffness", "damping") or name in getattr(module, "forms", ())
-    if name not in f.at_bound or physical:
+    if name not in f.at_bound or parameter.kind in ("stiffness", "damping"):
         return ""
     v = f.values[name]
     if min(parameter.bounds, key=lambda b: abs(v - b)) == extensions.null(module)[name]:
@@ -718,9 +717,9 @@ class _Searcher:
         return result
 
     def _settled(self, effects, model: Model, best: _Fit, free, fixed, steps: int) -> SetFit:
-        """Return the set fit of `best` with its unresolved shapes, idle channels,
-        implausible channels and unmoved forms fixed at their null, refitted after each rule
-        that fixes any (and the shapes checked again after the channel rules' refits)."""
+        """Return the set fit of `best` with its unresolved shapes, idle channels and
+        implausible channels fixed at their null, refitted after each rule that fixes any
+        (and the shapes checked again after the channel rules' refits)."""
         nulls = {n: v for e in effects for n, v in extensions.null(self.modules[e]).items()}
         free, fixed = list(free), list(fixed)
         rules = (
@@ -728,7 +727,6 @@ class _Searcher:
             self._idle_channels,
             self._implausible_channels,
             self._unresolved_shapes,
-            self._unmoved_forms,
         )
         for rule in rules:
             idle = rule(effects, best)
@@ -790,23 +788,6 @@ class _Searcher:
             for n in getattr(self.modules[e], "depends", {})
             if n in f.problem.space.names and _pinned(self.modules[e], f, n)
         ]
-
-    def _unmoved_forms(self, effects, f: _Fit) -> list[str]:
-        """Return the form parameters (an extension's ``forms``: both bounds physical forms)
-        that the fit leaves within their noise of their null (``z^2 < ln n``, what the BIC asks
-        of a parameter), to be fixed at their null and not counted: the default form costs the
-        set nothing, the other one is counted only where the data ask for it."""
-        out = []
-        for e in effects:
-            module = self.modules[e]
-            null = extensions.null(module)
-            for n in getattr(module, "forms", ()):
-                if n not in f.problem.space.names:
-                    continue
-                z = (f.values[n] - null[n]) / f.summary.stderr.get(n, np.inf)
-                if not z**2 >= np.log(f.n_points):  # NaN (no error estimate) counts as unmoved
-                    out.append(n)
-        return out
 
     def _implausible_channels(self, effects, f: _Fit) -> list[str]:
         """Return the parameters of the channels of channel-wise effects whose fitted values

@@ -284,21 +284,6 @@ def test_out_of_vocabulary_resonance_is_described_not_named():
     check_contract(to_json(result), QUANTITIES)
 
 
-@pytest.mark.parametrize("seed", [1, 2])
-def test_a_seismic_transducer_resonance_is_one_resonance_not_a_resonance_and_a_delay(seed):
-    # 1 / (1 - (f / f_r)^2 + i f / (Q f_r)) lags by f / (Q f_r) from the lowest frequencies,
-    # the phase of a 1 / (2 pi Q f_r) = 59 us delay; fitted as a mounted resonance only, a
-    # delay was named beside it at probability 1
-    truth = transducer_resonance(paper_model(), f_r=900.0, q=3.0)
-    result = diagnose(noisy(spectra(truth), seed, sigma=0.03, sigma_deg=1.5, with_std=False))
-    assert [e.effect for e in result.left_out] == ["sensor_resonance"], result.rejected
-    p = result.left_out[0].parameters
-    assert 1 / p["t_res_tr"] == pytest.approx(900.0, rel=0.03)
-    assert p["q_res_tr"] == pytest.approx(3.0, rel=0.1)
-    assert p["d_res_tr"] < 0.3  # the seismic form (0), not the mounted one (1)
-    assert result.verdict == "explained"
-
-
 def test_third_octave_transmissibility_alone_is_diagnosed():
     """ISO 10819 reports a transmissibility in third-octave bands (25-1250 Hz: 18 values), too
     few for the two-fold held-out check with the hand and the glove free: the diagnosis still

@@ -580,7 +580,7 @@ def test_exports_are_the_contract_and_what_the_module_defines(module):
     assert module.__all__[: len(extensions.CONTRACT)] == list(extensions.CONTRACT)
     assert len(set(module.__all__)) == len(module.__all__), "a name exported twice"
     assert [n for n in module.__all__ if not hasattr(module, n)] == []
-    optional = {"plausible", "channel", "depends", "forms", "rivals", "admissible"}
+    optional = {"plausible", "channel", "depends", "rivals", "admissible"}
     assert {n for n in optional if hasattr(module, n)} <= set(module.__all__)
 
 

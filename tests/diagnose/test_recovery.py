@@ -78,8 +78,6 @@ TABLE = [
     ("sensor_resonance", {"t_res_ks": 1 / 1200, "q_res_ks": 8.0}, 0.05),
     ("sensor_resonance", {"t_res_am": -1 / 900, "q_res_am": 8.0}, 0.05),
     ("sensor_resonance", {"t_res_tr": -1 / 1000, "q_res_tr": 6.0}, 0.05),
-    # most of the damping outside the mount (0: a seismic transducer's own response)
-    ("sensor_resonance", {"t_res_tr": 1 / 900, "q_res_tr": 4.0, "d_res_tr": 0.2}, 0.1),
     ("tissue_layer", {"m_layer": 0.015, "q_layer": 0.05, "eta_layer": 0.025}, 0.05),
     ("tissue_layer", {"m_layer": 0.025, "q_layer": 0.004, "eta_layer": 0.01}, 0.05),
     ("tissue_layer", {"m_layer": 0.01, "q_layer": 0.3, "eta_layer": 3.0}, 0.05),
@@ -102,8 +100,7 @@ def _data(model, truth, seed):
 
 def _grid_starts(problem, module, free):
     """The `STARTS` best distinct points of the extension's grid over `free`, screened at once."""
-    values = [module.grid.get(n, (module.PARAMETERS[n].default,)) for n in free]
-    points = np.array(list(itertools.product(*values)), dtype=float)
+    points = np.array(list(itertools.product(*(module.grid[n] for n in free))), dtype=float)
     cost = problem.cost_at({n: points[:, j : j + 1] for j, n in enumerate(free)})
     best = np.argsort(np.broadcast_to(cost, points.shape[:1]), kind="stable")[:STARTS]
     return [dict(zip(free, map(float, points[i]), strict=True)) for i in best]
@@ -117,9 +114,8 @@ def test_every_extension_has_rows():
         for name, value in truth.items():
             lo, hi = plausible.get(name, module.PARAMETERS[name].bounds)
             assert lo <= value <= hi, (effect, name)
-            # a form starts at its default (the extension's ``forms``), not from the grid
-            assert name in module.grid or name in getattr(module, "forms", ()), (effect, name)
-            assert value not in module.grid.get(name, ()), "a start must not be the truth"
+            assert name in module.grid, (effect, name)
+            assert value not in module.grid[name], "a start must not be the truth"
 
 
 IDS = [f"{e}-{'-'.join(f'{k}={v:.3g}' for k, v in t.items())}" for e, t, _ in TABLE]

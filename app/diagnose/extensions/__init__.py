@@ -97,12 +97,6 @@ Optionally:
     ``{parameter: size}``: the parameter acts only while the parameter `size` is away from its
     null (a wrist stiffness without an arm mass, a resonance's Q without the resonance); with
     `size` fixed at its null it is fixed there too and not counted.
-``forms``
-    A tuple of `depends` parameters whose two bounds are both physical forms of the effect (a
-    resonance's damping in the numerator, as in a mount, or not, as in a seismic
-    transducer's own response): one at a bound is not a shape driven to the end of its range,
-    and one the data do not move from its null by more than its noise is fixed there and not
-    counted.
 ``rivals``
     A tuple of `Rival`: physics outside the candidates that changes the same measurement in a
     similar way (a glove compressed harder in the transmissibility test, and a hand gripping
@@ -307,9 +301,6 @@ def _check_declarations(label: str, module: ModuleType) -> None:
     for name, size in getattr(module, "depends", {}).items():
         if name not in params or size not in params or name == size:
             fail(f"depends[{name!r}] = {size!r} must name two different parameters")
-    for name in getattr(module, "forms", ()):
-        if name not in getattr(module, "depends", {}):
-            fail(f"forms names {name!r}, which is not a depends parameter")
     for rival in getattr(module, "rivals", ()):
         if not isinstance(rival, Rival) or rival.stage not in STAGES:
             fail(f"rivals holds {rival!r}; give Rival objects of a known stage")

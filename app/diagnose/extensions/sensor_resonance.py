@@ -3,19 +3,12 @@
 Physics: an accelerometer or force transducer is a mass on the stiffness and damping of its
 mounting (a stud, wax, adhesive, a magnet, the housing of an adapter), driven through that
 mounting by the surface it sits on. Its response to the true motion is the base-excitation
-transmissibility of that mounted mass, ``H = (1 + i d f / (Q f_r)) / (1 - (f / f_r)^2 + i f /
-(Q f_r))``. With ``d = 1`` the mount's spring and damper both carry the motion (the damper's
-force puts the zero ``1 + i f / (Q f_r)`` in the numerator): unity far below the mounted
-resonance ``f_r``, a peak of height about ``sqrt(1 + Q^2)`` at it, and already below it a gain
-rising as ``(f / f_r)^2`` with a phase lag of only ``(f / f_r)^3 / Q`` [rad] (the numerator's
-lead cancels the first-order lag of the denominator). With ``d = 0`` it is a transducer's own
-second-order response, ``1 / (1 - (f / f_r)^2 + i f / (Q f_r))``: the seismic mass of a
-piezoelectric accelerometer moving on its element relative to its base, whose output is that
-relative motion (the damping acts between the mass and a base that the true motion drives,
-not across a mount), or a mount whose damping goes to the surroundings. It lags by ``f / (Q
-f_r)`` [rad] from the lowest frequencies, the phase of a delay ``1 / (2 pi Q f_r)``: fitted with
-``d = 1`` only, that part would be taken for a separate delay. ``d`` between the two is a mount
-whose damping is shared. A measured
+transmissibility of that mounted mass, ``H = (1 + i f / (Q f_r)) / (1 - (f / f_r)^2 + i f /
+(Q f_r))`` (the mount's spring and damper both carry the motion: the damper's force puts the
+zero ``1 + i f / (Q f_r)`` in the numerator): unity far below the mounted resonance ``f_r``, a
+peak of height about ``sqrt(1 + Q^2)`` at it, and already below it a gain rising as
+``(f / f_r)^2`` with a phase lag of only ``(f / f_r)^3 / Q`` [rad] (the numerator's lead
+cancels the first-order lag of the denominator). A measured
 ratio carries the transducer's transfer in its numerator or in its denominator: the force
 transducer of an apparent mass ``F / a`` or a dynamic stiffness ``F / x``, and the response
 (palm adapter) accelerometer of a transmissibility, multiply the ratio by ``H`` (a peak); the
@@ -25,28 +18,24 @@ lead). Compliant mounts are more common on accelerometers than on force transduc
 divided form is the usual one. One resonance per measured quantity, each with its own ``f_r``,
 ``Q`` and side.
 
-Parameterisation: each resonance is fitted as a signed period ``t_res`` [s], its quality
-factor ``q_res`` [1] and the share ``d_res`` [1] of its damping in the numerator: ``|t_res| = 1
-/ f_r``; ``t_res > 0`` is a transducer in the numerator
+Parameterisation: each resonance is fitted as a signed period ``t_res`` [s] and its quality
+factor ``q_res`` [1]: ``|t_res| = 1 / f_r``; ``t_res > 0`` is a transducer in the numerator
 (the ratio times ``H``), ``t_res < 0`` one in the denominator (the ratio divided by ``H``).
 ``t_res = 0`` is no resonance (the null, exact for any ``q_res``). The two sides join smoothly
 there: to leading order both change the ratio by ``1 + sign(t) (f t)^2``, the gain
 quadratically through zero and the phase at higher order, and the fit never has to run to an
-infinite ``f_r`` to switch the effect off or to choose a side. ``q_res`` and ``d_res`` act
-only while their ``t_res`` is non-zero. Both ends of ``d_res`` (0-1) are physical forms
-(``forms``): one at a bound is not "driven to the end of its range"; it starts at 1 (the
-mounted form) and, where the data do not move it from there by more than its noise, stays
-fixed at 1 and is not counted. A phase growing linearly with frequency below the resonance is not a
+infinite ``f_r`` to switch the effect off or to choose a side. ``q_res`` acts only while its
+``t_res`` is non-zero. A phase growing linearly with frequency below the resonance is not a
 mount's (it is a delay or a filter: ``sensor_delay``).
 
 Measurement changed: the magnitude and phase of the quantity whose channel resonates, from about
 a quarter of ``f_r`` upwards (``band_hz``: 100 Hz up, for the plausible ``f_r`` of 400 Hz up);
 the model's other quantities are unchanged.
 
-Signature: a ``sensor``-stage variant adding ``t_res_am``, ``t_res_ks``, ``t_res_tr`` [s],
-``q_res_am``, ``q_res_ks``, ``q_res_tr`` [1] and ``d_res_am``, ``d_res_ks``, ``d_res_tr`` [1];
-each channel's three change the magnitude and phase of its own quantity only (``channel``),
-and are identifiable only when that quantity was supplied (``requires``).
+Signature: a ``sensor``-stage variant adding ``t_res_am``, ``t_res_ks``, ``t_res_tr`` [s] and
+``q_res_am``, ``q_res_ks``, ``q_res_tr`` [1]; each pair changes the magnitude and phase of its
+own quantity only (``channel``), and is identifiable only when that quantity was supplied
+(``requires``).
 Null: every ``t_res = 0``.
 
 Ranges: ``f_r`` from 200 Hz up (``|t_res|`` 0 to 5 ms), plausible from 400 Hz (``|t_res|`` up
@@ -60,8 +49,6 @@ vibration-reducing material, Measurement 137 (2019) 362-374) is not a transfer o
 but a mass in the test (``interface_mass``).
 
 Reference: ISO 5348:1998 (mechanical mounting of accelerometers: mounted resonance); ISO
-16063-11:1999 and Harris' Shock and Vibration Handbook, ch. 12 (the seismic accelerometer as a
-second-order system: relative motion of its mass, ``1 / (1 - (f / f_r)^2 + i f / (Q f_r))``); ISO
 10819:2013, annex on the palm adapter and its frequency response; ISO 5349-1:2001 (measurement
 chain up to 1250 Hz); Harris' Shock and Vibration Handbook (transducer mounting).
 """
@@ -74,7 +61,7 @@ from app.physics import Model, Parameter, ParameterTable
 
 from . import CONTRACT
 
-__all__ = [*CONTRACT, "CHANNELS", "channel", "depends", "forms", "plausible"]
+__all__ = [*CONTRACT, "CHANNELS", "channel", "depends", "plausible"]
 
 name = "sensor_resonance"
 title = "Transducer mounting resonance in a measurement channel"
@@ -86,17 +73,17 @@ physics = (
     "of its mount or adapter), which raises the gain and lags the phase towards the resonance"
 )
 
-#: ``(t_res, q_res, d_res)`` parameter names of each quantity's channel.
+#: ``(t_res, q_res)`` parameter names of each quantity's channel.
 CHANNELS = {
-    "apparent_mass": ("t_res_am", "q_res_am", "d_res_am"),
-    "dynamic_stiffness": ("t_res_ks", "q_res_ks", "d_res_ks"),
-    "transmissibility": ("t_res_tr", "q_res_tr", "d_res_tr"),
+    "apparent_mass": ("t_res_am", "q_res_am"),
+    "dynamic_stiffness": ("t_res_ks", "q_res_ks"),
+    "transmissibility": ("t_res_tr", "q_res_tr"),
 }
 
 PARAMETERS = ParameterTable(
     [
         parameter
-        for q, (t, qf, d) in CHANNELS.items()
+        for q, (t, qf) in CHANNELS.items()
         for parameter in (
             Parameter(
                 t,
@@ -107,15 +94,6 @@ PARAMETERS = ParameterTable(
                 "other",  # signed: not a duration
             ),
             Parameter(qf, "1", 10.0, (1.0, 100.0), f"resonance Q, {q.replace('_', ' ')}", "other"),
-            Parameter(
-                d,
-                "1",
-                1.0,
-                (0.0, 1.0),
-                f"share of the damping in the numerator (1 mounted, 0 seismic), "
-                f"{q.replace('_', ' ')}",
-                "other",
-            ),
         )
     ]
 )
@@ -123,23 +101,19 @@ PARAMETERS = ParameterTable(
 #: Physically plausible fitted values: a mounted resonance from 400 Hz up, on either side of
 #: the ratio (any Q within the bounds: a wax or soft mount is damped to Q near 1, a stud mount
 #: has Q of several tens).
-plausible = {t: (-2.5e-3, 2.5e-3) for t, _, _ in CHANNELS.values()}
+plausible = {t: (-2.5e-3, 2.5e-3) for t, _ in CHANNELS.values()}
 
-requires = {p: ((q,),) for q, names in CHANNELS.items() for p in names}
-channel = {p: q for q, names in CHANNELS.items() for p in names}
-depends = {n: t for t, qf, d in CHANNELS.values() for n in (qf, d)}
-#: Shape parameters whose two bounds are both physical forms (see the module).
-forms = tuple(d for _, _, d in CHANNELS.values())
+requires = {p: ((q,),) for q, pair in CHANNELS.items() for p in pair}
+channel = {p: q for q, pair in CHANNELS.items() for p in pair}
+depends = {qf: t for t, qf in CHANNELS.values()}
 
 signature = {q: ("magnitude", "phase") for q in CHANNELS}
 #: The change is concentrated at and above a quarter of the resonance (400 Hz and up).
 band_hz = (100.0, float("inf"))
 
-#: ``d_res`` starts at its default (the mounted form) and is not screened: it changes the
-#: phase smoothly, and the local fit reaches the seismic form from there.
 grid = {
     name_: values
-    for t, qf, _ in CHANNELS.values()
+    for t, qf in CHANNELS.values()
     for name_, values in (
         (t, (-2.2e-3, -1.4e-3, -8e-4, -3e-4, 0.0, 3e-4, 8e-4, 1.4e-3, 2.2e-3)),
         (qf, (3.0, 25.0)),
@@ -150,10 +124,10 @@ grid = {
 def transform(quantity: str, omega: np.ndarray, values: np.ndarray, p: dict) -> np.ndarray:
     """Return the measured `values` of `quantity` through its channel's mounted resonance
     (times ``H`` for ``t_res > 0``, divided by ``H`` for ``t_res < 0``)."""
-    t_res, q_res, d_res = (p[n] for n in CHANNELS[quantity])
+    t_res, q_res = (p[n] for n in CHANNELS[quantity])
     ft = omega / (2 * np.pi) * np.abs(t_res)
-    zero = 1.0 + 1j * d_res * ft / q_res
-    inverse = (1.0 + 1j * ft / q_res - ft**2) / zero  # 1 / H
+    damper = 1.0 + 1j * ft / q_res
+    inverse = (damper - ft**2) / damper  # 1 / H
     return values * np.where(np.asarray(t_res) < 0, inverse, 1.0 / inverse)
 
 
