@@ -485,6 +485,50 @@ def _delay_or_fixture_mass(result: Search, limitations: list[str]) -> None:
     )
 
 
+def _delay_or_seismic_resonance(result: Search, limitations: list[str]) -> dict[str, float]:
+    """Say when a named delay is the low-frequency lag of a named resonance's seismic form;
+    return ``{effect: largest probability}`` for the delay then (1/2: the data do not decide).
+
+    ``sensor_resonance`` is a mounted transducer, ``(1 + i f / (Q f_r)) / (1 - (f / f_r)^2 + i
+    f / (Q f_r))``. A seismic transducer's own response (its mass moving relative to its
+    base), ``1 / (1 - (f / f_r)^2 + i f / (Q f_r))``, is that times ``1 / (1 + i f / (Q
+    f_r))``, which below the resonance is the delay ``1 / (2 pi Q f_r)`` (magnitude within
+    ``(f / (Q f_r))^2 / 2``). A delay named in the resonance's channel, of the sign of its side
+    (a lag for a transducer in the ratio's numerator, a lead in its denominator) and of a size
+    that a Q in the candidate's range gives (within a factor 2 of the fitted Q when that Q is
+    fitted), is that form as well as a filter or a sampling skew.
+    """
+    if not {"sensor_delay", "sensor_resonance"} <= set(result.order):
+        return {}
+    delay, resonance = (extensions.get(e) for e in ("sensor_delay", "sensor_resonance"))
+    chosen = result.chosen
+    for quantity, tau_name in delay.CHANNELS.items():
+        t_name, q_name = resonance.CHANNELS[quantity]
+        if tau_name not in chosen.free or t_name not in chosen.free:
+            continue
+        tau, t_res = chosen.values[tau_name], chosen.values[t_name]
+        if tau == 0 or np.sign(tau) != np.sign(t_res):
+            continue
+        q_implied = abs(t_res) / (2 * np.pi * abs(tau))
+        lo, hi = resonance.PARAMETERS[q_name].bounds
+        q_fit = chosen.values[q_name] if q_name in chosen.free else None
+        if not lo <= q_implied <= hi or (q_fit is not None and not 0.5 <= q_implied / q_fit <= 2):
+            continue
+        fitted = f" (fitted Q {q_fit:.3g})" if q_fit is not None else " (its Q is not resolved)"
+        limitations.append(
+            f"The delay in the {LABELS[quantity]} channel ({tau_name} = {tau * 1e6:.3g} us) is "
+            "also the lag of the resonance there in a seismic transducer's form, 1 / (1 - "
+            f"(f/f_r)^2 + i f/(Q f_r)), at f_r = {1 / abs(t_res):.4g} Hz with Q = "
+            f"{q_implied:.3g}{fitted}: the seismic mass moving relative to its base, not a "
+            "filter. The candidate resonance is the mounted form, (1 + i f/(Q f_r)) / (1 - "
+            "(f/f_r)^2 + i f/(Q f_r)), and below the resonance the two differ by that delay: "
+            "the data do not tell them apart. The transducer's calibrated phase response, or a "
+            "measurement above its resonance, would."
+        )
+        return {"sensor_delay": 0.5}
+    return {}
+
+
 def _preload_or_stiffness_gain(result: Search, limitations: list[str]) -> None:
     """Say that a named glove preload with equal factors is also a gain error of the stiffness.
 
@@ -629,6 +673,8 @@ def diagnose(
                 alternatives += _alternatives(result, [heaviest] if heaviest else [])
         _delay_or_fixture_mass(result, limitations)
         undecided = _rivalled(result, limitations) or undecided
+        caps = _delay_or_seismic_resonance(result, limitations)
+        undecided = undecided or bool(caps)
         _preload_or_stiffness_gain(result, limitations)
         for e, reason in result.replaced.items():
             limitations.append(f"{e}: {reason}.")
@@ -644,7 +690,7 @@ def diagnose(
                     parameters={n: chosen.values[n] for n in module.PARAMETERS if n in chosen.free},
                     fixed={n: chosen.values[n] for n in module.PARAMETERS if n in chosen.fixed},
                     ci95={n: ci95[n] for n in module.PARAMETERS if n in chosen.free},
-                    probability=result.effect_probability(e),
+                    probability=min(result.effect_probability(e), caps.get(e, 1.0)),
                     scores=result.evidence[e],
                     explained=result.explained[e],
                 )

@@ -284,6 +284,23 @@ def test_out_of_vocabulary_resonance_is_described_not_named():
     check_contract(to_json(result), QUANTITIES)
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_delay_that_is_a_resonances_seismic_lag_is_not_called_explained(seed):
+    # 1 / (1 - (f / f_r)^2 + i f / (Q f_r)) is the candidate's mounted form times a lag that
+    # below the resonance is a 1 / (2 pi Q f_r) = 59 us delay: a delay named beside it was at
+    # probability 1 and the verdict "explained"; the data cannot tell the two stories apart
+    truth = transducer_resonance(paper_model(), f_r=900.0, q=3.0)
+    result = diagnose(noisy(spectra(truth), seed, sigma=0.03, sigma_deg=1.5, with_std=False))
+    names = [e.effect for e in result.left_out]
+    assert names[0] == "sensor_resonance" and set(names) <= {"sensor_resonance", "sensor_delay"}
+    assert 1 / result.left_out[0].parameters["t_res_tr"] == pytest.approx(900.0, rel=0.03)
+    assert result.verdict != "explained"
+    if "sensor_delay" in names:
+        assert result.left_out[names.index("sensor_delay")].probability == 0.5
+        note = next(n for n in result.limitations if "seismic transducer's form" in n)
+        assert float(re.search(r"with Q = ([0-9.]+)", note)[1]) == pytest.approx(3.0, rel=0.2)
+
+
 def test_third_octave_transmissibility_alone_is_diagnosed():
     """ISO 10819 reports a transmissibility in third-octave bands (25-1250 Hz: 18 values), too
     few for the two-fold held-out check with the hand and the glove free: the diagnosis still
