@@ -883,6 +883,12 @@ class _Searcher:
             self._cv[key] = total
         return self._cv[key]
 
+    def held_out_change(self, small: SetFit, large: SetFit) -> float | None:
+        """Return the held-out chi-square of `large` minus that of `small` (`held_out`), None
+        when the data are too sparse for either to be cross-validated."""
+        a, b = self.held_out(small), self.held_out(large)
+        return None if a is None or b is None else b - a
+
     def _implausible(self, effects, model: Model, f: _Fit, weak: bool = False) -> str:
         """Return why a fit is implausible, empty when it is plausible.
 
@@ -1205,18 +1211,11 @@ class _Searcher:
                     f"changes, is fitted worse than without it (chi-square up by {worse:.0f}): "
                     "it bends that part away from its measurement to absorb mismatches elsewhere"
                 )
-        rise = held_out_change(self, without, s)
+        rise = self.held_out_change(without, s)
         n_test = sum(self.n_by_quantity.values())
         if rise is not None and rise > CV_TOLERANCE * np.sqrt(2 * n_test):
             return f"its held-out evidence is against it (held-out chi-square rises by {rise:.0f})"
         return ""
-
-
-def held_out_change(sr: _Searcher, small: SetFit, large: SetFit) -> float | None:
-    """Return the held-out chi-square of `large` minus that of `small` (`_Searcher.held_out`),
-    None when the data are too sparse for either to be cross-validated."""
-    a, b = sr.held_out(small), sr.held_out(large)
-    return None if a is None or b is None else b - a
 
 
 def _slopes_agree(one: tuple[float, float], other: tuple[float, float]) -> bool:
@@ -1442,7 +1441,7 @@ def _rank(sr: _Searcher, s: SetFit):
         without = sr.without(s, e)
         d_bic = bic_difference(without, s)
         k = s.k - without.k
-        rise = held_out_change(sr, without, s)
+        rise = sr.held_out_change(without, s)
         scores[e] = {
             "delta_bic": float(d_bic),
             "delta_aic": float(
