@@ -31,9 +31,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.calibrate import DEFAULT_BAND_HZ, calibrate, rms_relative_error
 from app.calibrate import GLOVE_FREE as CAL_GLOVE_FREE
 from app.calibrate import HAND_FREE as CAL_HAND_FREE
-from app.calibrate import calibrate, rms_relative_error
 from app.measure.sanity import check as sanity_check
 from app.physics import Model, Spectrum, paper_model
 
@@ -242,24 +242,30 @@ def _calibration_steps(supplied) -> list[tuple[str, tuple[str, ...]]]:
     return steps
 
 
-def check_data(data: Mapping[str, Spectrum], band_hz: tuple[float, float] = (20.0, 200.0)) -> None:
+def _check_bands(evidence: Evidence, band_hz) -> None:
+    """Refuse, before any fit, a calibration band too sparse for any step (`_check_band`)."""
+    for quantity, free in _calibration_steps(evidence.spectra):
+        _check_band(evidence, quantity, band_hz, free)
+
+
+def check_data(
+    data: Mapping[str, Spectrum], band_hz: tuple[float, float] = DEFAULT_BAND_HZ
+) -> None:
     """Raise ValueError naming what makes `data` undiagnosable before any fit is made: no
     measurement, too few frequencies to estimate a quantity's noise, or a calibration band
     holding too few frequencies for the parameters calibrated to it (a server checks this
     before it starts a job)."""
-    evidence = gather(data)
-    for quantity, free in _calibration_steps(evidence.spectra):
-        _check_band(evidence, quantity, band_hz, free)
+    _check_bands(gather(data), band_hz)
 
 
 def _calibrate_base(model: Model, evidence: Evidence, band_hz, params: dict) -> dict:
     """Calibrate the base as the paper does (module step 2), with `app.calibrate`."""
     values = model.resolve(params)
     common = {"band_hz": band_hz, "starts": CALIBRATION_STARTS, "seed": 0, "profile": "none"}
+    _check_bands(evidence, band_hz)
     # the hand starts near the defaults; the glove's two starts must agree
     options = {"apparent_mass": {"spread": 0.5}, "dynamic_stiffness": {"agree": 2}}
     for quantity, free in _calibration_steps(evidence.spectra):
-        _check_band(evidence, quantity, band_hz, free)
         data = {quantity: evidence.spectra[quantity]}
         values = calibrate(
             model, data, free, params=values, **options.get(quantity, {}), **common

@@ -556,6 +556,9 @@ class _Searcher:
         #: Every supplied frequency [Hz], sorted (what an ``admissible`` check judges on).
         self.freq_hz = np.unique(np.concatenate([sp.freq_hz for sp in evidence.spectra.values()]))
         self.folds = _folds(self.evidence, self.masks)
+        #: Frequencies in the smaller fold (a set with more free parameters is not
+        #: cross-validated: `held_out`).
+        self.fold_points = min(sum(int(m.sum()) for m in fold.values()) for fold in self.folds)
         self.modules = {m.name: m for m in modules}
         self.free_base = base_free(evidence)
         self.base_values = base_values
@@ -871,7 +874,7 @@ class _Searcher:
         nor where a parameter that only the held-out bands pinned (a palm-arm stiffness at
         its bound) can wander without them.
         """
-        if min(sum(int(m.sum()) for m in fold.values()) for fold in self.folds) < s.k:
+        if self.fold_points < s.k:
             return None
         key = (s.effects, s.free, s.chi2)
         if key not in self._cv:

@@ -45,14 +45,14 @@ def run_diagnosis(
     Raises
     ------
     ValueError
-        A bad band, parameter, start or data (`check_diagnosis_request`, before the work
-        starts), naming it.
+        A bad band, parameter or start (`check_diagnosis_request`, before the work starts),
+        or data too sparse to diagnose (`app.diagnose.diagnose` itself, before any fit),
+        naming it.
     """
     check_diagnosis_request(
         options.get("params"),
         options.get("band_hz", DEFAULT_BAND_HZ),
         options.get("start", "defaults"),
-        data,
     )
     with np.errstate(all="ignore"):
         diagnosis = diagnose(data, paper_model(), progress, **options)
