@@ -58,6 +58,13 @@ class Settings(BaseSettings):
     shutdown_grace_s: float = Field(
         30.0, ge=0, description="on shutdown, wait this long for running jobs [s]"
     )
+    keep_alive_s: int = Field(
+        75,
+        ge=1,
+        description="an idle HTTP connection stays open this long [s]; longer than a client's "
+        "own idle limit (httpx 5 s, a proxy's 60 s), so a reused connection is never closed "
+        "under a request",
+    )
     log_level: str = Field("info", description="logging level (debug, info, warning, error)")
     load_demo: bool = Field(True, description="seed the bundled demo datasets on first start")
 

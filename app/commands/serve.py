@@ -123,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
         workers=workers,
         log_config=log_config,
         access_log=False,
+        timeout_keep_alive=settings.keep_alive_s,
         timeout_graceful_shutdown=int(settings.shutdown_grace_s) + 10,
     )
     return 0

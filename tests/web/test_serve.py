@@ -1,5 +1,6 @@
 """``glovelab serve`` as a real process: JSON request logs, graceful shutdown, restart."""
 
+import http.client
 import json
 import os
 import signal
@@ -126,3 +127,36 @@ def test_bench_api_runs_a_small_burst():
     lean = [x for x in lines if x.startswith("POST /api/predict (wrk)")]
     assert len(lean) == 1  # measured with wrk, or says it is not installed
     assert lean[0].endswith("errors 0") or "wrk is not installed" in lean[0]
+
+
+def _idle_then_request(base: str, idle_s: float) -> int | None:
+    """Send two requests on one connection, `idle_s` apart; the second's status, or None."""
+    conn = http.client.HTTPConnection(base.removeprefix("http://"), timeout=10)
+    try:
+        conn.request("GET", "/api/health")
+        assert conn.getresponse().read() and conn.sock is not None  # kept open
+        time.sleep(idle_s)
+        try:
+            conn.request("GET", "/api/health")
+            return conn.getresponse().status
+        except (http.client.RemoteDisconnected, ConnectionError):
+            return None
+    finally:
+        conn.close()
+
+
+def test_idle_connections_outlive_a_clients_own_idle_limit(tmp_path):
+    # A server that closes an idle connection when the client's pool does (httpx: 5 s) races
+    # the client's next request on it: that request is reset (a CI burst of polling jobs saw
+    # it). The default keeps connections open well past that; the setting still closes them.
+    proc, base = start(tmp_path, GLOVELAB_LOAD_DEMO="false")
+    try:
+        assert _idle_then_request(base, 6.0) == 200
+    finally:
+        stop(proc)
+    proc, base = start(tmp_path, GLOVELAB_LOAD_DEMO="false", GLOVELAB_KEEP_ALIVE_S="1")
+    try:
+        assert _idle_then_request(base, 0.2) == 200
+        assert _idle_then_request(base, 2.5) is None
+    finally:
+        stop(proc)
