@@ -338,6 +338,31 @@ def _shapes(evidence: Evidence, predicted: dict, remaining) -> list[tuple[Mismat
     return [(m, shapes[m]) for m in remaining]
 
 
+def _of_the_data(remaining, mismatches, limitations: list[str]) -> tuple[Mismatch, ...]:
+    """Return the remaining bands that are features of the data, saying what the rest are.
+
+    The base refitted to every quantity at once (and a set refitted with it) may bend one part
+    to absorb another quantity's mismatch: the hand, to make up for a misread
+    transmissibility, then misses an apparent mass that the calibrated base fits. A remaining
+    band that overlaps no mismatch of the calibrated base is that refit's, not the data's, and
+    is not described as an unexplained feature of that quantity, unless no other band remains
+    (then the tension between the quantities is itself what is unexplained).
+    """
+    kept = tuple(m for m in remaining if any(m.overlaps_band(b) for b in mismatches))
+    if not kept:
+        return tuple(remaining)
+    bent = sorted({m.quantity for m in remaining if m not in kept})
+    if bent:
+        limitations.append(
+            "Refitted to all the data, the model also misses the "
+            + ", ".join(LABELS[q] for q in bent)
+            + " in bands where the calibrated base fits them: the refit bends the model there "
+            "to absorb the other mismatches, so those bands are not described as features of "
+            "the data."
+        )
+    return kept
+
+
 def _alternatives(result: Search, sets: Sequence[tuple[str, ...]] | None = None) -> list[dict]:
     """Return up to three rival sets, most probable first (or the given `sets`), with their BIC
     change against the null (the dispersion of the probabilities)."""
@@ -719,6 +744,8 @@ def diagnose(
                 + "."
             )
     improved_pred = evaluate(improved_model, evidence, improved_params)
+    if remaining and remaining is not mismatches:
+        remaining = _of_the_data(remaining, mismatches, limitations)
     unread = {f.quantity for f in insane}  # a shape read off misread data says nothing
     unexplained = tuple(
         Remaining(m, Shape("other", _UNREAD.format(LABELS[m.quantity]), {}))

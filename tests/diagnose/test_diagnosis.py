@@ -284,6 +284,22 @@ def test_out_of_vocabulary_resonance_is_described_not_named():
     check_contract(to_json(result), QUANTITIES)
 
 
+@pytest.mark.slow
+def test_unexplained_features_are_the_datas_not_the_refits():
+    # a transmissibility read with the other sign convention (phase leads); the apparent mass
+    # and the dynamic stiffness are the model's own, so no feature of theirs can be reported,
+    # although the base refitted to all three bends the hand and glove to absorb the phase
+    clean = spectra(paper_model())
+    tr = clean["transmissibility"]
+    clean["transmissibility"] = Spectrum(tr.freq_hz, np.conj(tr.values), "transmissibility")
+    result = diagnose(noisy(clean, 1, sigma=0.03, sigma_deg=1.5, with_std=False))
+    assert result.verdict == "unexplained" and not result.left_out
+    assert result.unexplained
+    assert {r.mismatch.quantity for r in result.unexplained} == {"transmissibility"}
+    assert any("the refit bends the model there" in n for n in result.limitations)
+    assert result.improvement["apparent_mass"][1] > 2 * result.improvement["apparent_mass"][0]
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_a_delay_that_is_a_resonances_seismic_lag_is_not_called_explained(seed):
     # 1 / (1 - (f / f_r)^2 + i f / (Q f_r)) is the candidate's mounted form times a lag that
