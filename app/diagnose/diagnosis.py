@@ -560,6 +560,36 @@ def _delay_or_seismic_resonance(result: Search, limitations: list[str]) -> dict[
     return {}
 
 
+def _relaxation_or_high_pass(result: Search, evidence: Evidence, limitations: list[str]) -> bool:
+    """Return whether a named glove relaxation lies below every supplied glove frequency, saying
+    that its tail is also a high-pass filter of the measurement chain.
+
+    A Maxwell branch ``k_mx x / (1 + x)`` (``x = i f / f_mx``) seen only above ``f_mx`` is
+    ``k_mx (1 - 1/x + 1/x^2 ...)``: the glove ``K = k4 + k_mx`` with a loss ``K f_c / f``
+    falling with frequency, ``f_c = f_mx k_mx / K``. A first-order high-pass in a channel of the
+    stiffness rig (an AC-coupled force or charge amplifier, corner ``f_c``) gives ``K x_c / (1
+    + x_c) = K (1 - 1/x_c + ...)``, the same to first order: the data hold only the tail, and
+    tell a foam that relaxes below the band from a measurement chain that cuts off there only
+    through the higher-order terms.
+    """
+    if "glove_viscoelasticity" not in result.order or "k_mx" not in result.chosen.free:
+        return False
+    glove = [q for q in ("dynamic_stiffness", "transmissibility") if q in evidence.spectra]
+    lowest = min(float(evidence.spectra[q].freq_hz[evidence.keep[q]].min()) for q in glove)
+    v = result.chosen.values
+    if v["k_mx"] <= 0 or v["f_mx"] >= lowest:
+        return False
+    f_c = v["f_mx"] * v["k_mx"] / (v["k4"] + v["k_mx"])
+    limitations.append(
+        f"The glove relaxation named lies below the lowest frequency supplied (f_mx = "
+        f"{v['f_mx']:.3g} Hz, data from {lowest:.3g} Hz): only its tail is measured, a loss "
+        "falling as 1/f, which a first-order high-pass in the measurement chain (an AC-coupled "
+        f"force or charge amplifier with a corner near {f_c:.2g} Hz) gives as well. Check the "
+        "amplifiers' low cut-off, or measure the glove below that frequency, to tell them apart."
+    )
+    return True
+
+
 def _preload_or_stiffness_gain(result: Search, limitations: list[str]) -> None:
     """Say that a named glove preload with equal factors is also a gain error of the stiffness.
 
@@ -707,6 +737,7 @@ def diagnose(
         caps = _delay_or_seismic_resonance(result, limitations)
         undecided = undecided or bool(caps)
         _preload_or_stiffness_gain(result, limitations)
+        undecided = _relaxation_or_high_pass(result, evidence, limitations) or undecided
         for e, reason in result.replaced.items():
             limitations.append(f"{e}: {reason}.")
         ci95 = chosen.ci95() if result.order else {}

@@ -300,6 +300,23 @@ def test_unexplained_features_are_the_datas_not_the_refits():
     assert result.improvement["apparent_mass"][1] > 2 * result.improvement["apparent_mass"][0]
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_high_pass_in_the_stiffness_rig_is_not_called_a_relaxation_with_confidence(seed):
+    # a 3 Hz first-order high-pass (an AC-coupled force channel) on a Kelvin-Voigt glove:
+    # above 10 Hz it is the tail of a Maxwell branch relaxing below the band (seed 1 names
+    # one at 5.4 Hz, verdict "explained" before the rule); the data cannot tell them apart
+    clean = spectra(paper_model())
+    ks = clean["dynamic_stiffness"]
+    x = 1j * ks.freq_hz / 3.0
+    clean["dynamic_stiffness"] = Spectrum(ks.freq_hz, ks.values * x / (1 + x), ks.quantity)
+    result = diagnose(noisy(clean, seed, sigma=0.03, sigma_deg=1.5, with_std=False))
+    assert result.verdict != "explained"
+    if any(e.effect == "glove_viscoelasticity" for e in result.left_out):
+        note = next(n for n in result.limitations if "high-pass in the measurement" in n)
+        assert 1.5 <= float(re.search(r"corner near ([0-9.]+) Hz", note)[1]) <= 6.0
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_a_delay_that_is_a_resonances_seismic_lag_is_not_called_explained(seed):
     # 1 / (1 - (f / f_r)^2 + i f / (Q f_r)) is the candidate's mounted form times a lag that
