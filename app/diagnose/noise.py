@@ -8,7 +8,16 @@ Sources, in order of preference:
 
 ``std``
     A ``std`` column (standard deviation of the complex value, circular noise): the relative
-    noise of each part is ``std / (|measured| sqrt 2)``.
+    noise of each part is ``std / (|measured| sqrt 2)``. A std taken from a few repeats scatters
+    itself (from 3 repeats, one value in ten is below a third of the true one), and a point
+    whose std is chance-low reads as a many-sigma mismatch: on a spectrum of more than
+    `LOCAL_WINDOW` frequencies a level below `STD_CHANCE_LOW` of the running median of its
+    `LOCAL_WINDOW` neighbours is raised to that median (a smooth std column is unchanged, also
+    by its share of the measured magnitude's noise; a high value is kept). The
+    column is then checked against the data: when the scatter (below) with the std column's
+    shape is more than `STD_UNDERSTATED` times the column, in either part, that part's level is
+    scaled up to the scatter and a warning names the factor (a standard error given for a
+    standard deviation, or a std of fewer repeats than the spectrum averages).
 ``coherence``
     A ``coherence`` column (ordinary coherence ``gamma^2``): Bendat & Piersol's random error
     (*Random Data*, 4th ed., eq. 9.90) ``eps = sqrt(1 - gamma^2) / (|gamma| sqrt(2 n_d))`` is
@@ -71,6 +80,11 @@ GLOBAL_SHARE = 0.8
 OUTLIER_SD = 8.0
 #: Largest share of a spectrum's points flagged as outliers.
 OUTLIER_SHARE = 0.03
+#: A std value below this share of its neighbours' median is chance-low: raised to it.
+STD_CHANCE_LOW = 0.6
+#: A std column this many times below the data's scatter is scaled up to it (above the
+#: sqrt(2) by which a circular std understates a part that carries all the noise).
+STD_UNDERSTATED = 2.0
 #: A spectrum whose level is at the floor on more than this share of points gets a warning.
 _FLOOR_WARN_SHARE = 0.5
 
@@ -89,15 +103,26 @@ class NoiseLevel:
         ``std``, ``coherence`` or ``estimated``.
     floored : float
         Share of the points whose level is the noise floor (in either part) [1].
+    understated : float
+        Factor by which a ``std`` column was below the data's scatter and scaled up (1: not).
     """
 
     magnitude: np.ndarray
     phase: np.ndarray
     source: str
     floored: float = 0.0
+    understated: float = 1.0
 
     def warning(self, label: str) -> str:
-        """Return the floor warning for spectrum `label`, empty when the floor hardly acts."""
+        """Return the warning for spectrum `label` (the std column scaled up, the floor acting
+        on most of it), empty when neither applies."""
+        if self.understated > 1.0:
+            return (
+                f"{label}: the std column is {self.understated:.2g} times smaller than the "
+                "scatter of the data (a standard error given for a standard deviation, or a std "
+                "of fewer repeats than the spectrum averages?); the noise is scaled up by that "
+                "factor"
+            )
         if self.floored <= _FLOOR_WARN_SHARE:
             return ""
         return (
@@ -168,21 +193,39 @@ def estimate_noise(spectrum: Spectrum) -> tuple[float, float]:
     return tuple(float(_scatter(x, part, ones, local=False)[0]) for part in _parts(spectrum))
 
 
-def _floored(magnitude: np.ndarray, phase: np.ndarray, source: str) -> NoiseLevel:
+def _floored(
+    magnitude: np.ndarray, phase: np.ndarray, source: str, understated: float = 1.0
+) -> NoiseLevel:
     low = (magnitude < FLOOR_MAGNITUDE) | (phase < FLOOR_PHASE)
     return NoiseLevel(
         np.maximum(magnitude, FLOOR_MAGNITUDE),
         np.maximum(phase, FLOOR_PHASE),
         source,
         float(np.mean(low)),
+        understated,
     )
+
+
+def _from_std(spectrum: Spectrum) -> NoiseLevel:
+    """Return the noise of the ``std`` column, raised where chance-low or below the scatter."""
+    rel = spectrum.std / np.maximum(spectrum.magnitude, np.finfo(float).tiny) / np.sqrt(2)
+    if rel.size <= LOCAL_WINDOW:
+        return _floored(rel, rel, "std")
+    local = median_filter(rel, size=LOCAL_WINDOW, mode="nearest")
+    rel = np.where(rel < STD_CHANCE_LOW * local, local, rel)
+    if np.any(rel <= 0):  # mostly zero: no shape to check the scatter with
+        return _floored(rel, rel, "std")
+    x = np.log(spectrum.freq_hz)
+    scale = [float(_scatter(x, part, rel, local=False)[0] / rel[0]) for part in _parts(spectrum)]
+    m, p = (rel * c if c > STD_UNDERSTATED else rel for c in scale)
+    understated = max(scale) if max(scale) > STD_UNDERSTATED else 1.0
+    return _floored(m, p, "std", understated)
 
 
 def noise_level(spectrum: Spectrum) -> NoiseLevel:
     """Return the relative noise of `spectrum` per frequency (see the module for the rules)."""
     if spectrum.std is not None:
-        rel = spectrum.std / np.maximum(spectrum.magnitude, np.finfo(float).tiny) / np.sqrt(2)
-        return _floored(rel, rel, "std")
+        return _from_std(spectrum)
     _check_points(spectrum)
     x = np.log(spectrum.freq_hz)
     if spectrum.coherence is not None:

@@ -353,6 +353,22 @@ def test_third_octave_transmissibility_alone_is_diagnosed():
     assert 1 / effect["parameters"]["t_res_tr"] == pytest.approx(700.0, rel=0.1)
 
 
+@pytest.mark.parametrize("seed", [2, 3])
+def test_a_std_column_from_three_repeats_finds_nothing_in_the_base_models_data(seed):
+    # each std scatters as sqrt(chi2_2 / 2): the points where it is chance-low read as
+    # mismatches ("unexplained" before the std column was checked); as a standard error of
+    # 9 repeats (a third of the scatter) likewise, with a warning naming it
+    data = noisy(spectra(paper_model()), seed, sigma=0.03, sigma_deg=1.5)
+    rng = np.random.default_rng(seed + 100)
+    chi = {q: np.sqrt(rng.chisquare(2, s.freq_hz.size) / 2) for q, s in data.items()}
+    few = {q: Spectrum(s.freq_hz, s.values, q, std=s.std * chi[q]) for q, s in data.items()}
+    assert diagnose(few).verdict == "no_mismatch"
+    sem = {q: Spectrum(s.freq_hz, s.values, q, std=s.std / 3, name=s.name) for q, s in data.items()}
+    result = diagnose(sem)
+    assert result.verdict == "no_mismatch"
+    assert sum("std column is" in w for w in result.warnings) == 3
+
+
 def test_noise_free_input_gives_finite_scores_and_the_floor_warning():
     clean = spectra(paper_model())
     result = diagnose(clean)

@@ -34,12 +34,38 @@ def test_noise_estimate_recovers_known_levels(seed):
 def test_noise_from_std_column():
     s = noisy(apparent_mass(MODEL, F), "apparent_mass", 0.03, 0.0, 1, std=True)
     level = noise_level(s)
-    assert level.source == "std"
-    np.testing.assert_allclose(
-        level.magnitude,
-        0.03 / np.sqrt(2) * np.abs(s.std) / s.std * np.abs(apparent_mass(MODEL, F)) / s.magnitude,
-        rtol=1e-12,
-    )
+    assert level.source == "std" and level.understated == 1.0 and not level.warning("am")
+    raw = 0.03 / np.sqrt(2) * np.abs(apparent_mass(MODEL, F)) / s.magnitude
+    # the column's level, raised only where below its neighbours' median (by its own scatter)
+    assert np.all(level.magnitude >= raw * (1 - 1e-12))
+    assert np.median(level.magnitude / raw) == pytest.approx(1.0, abs=0.02)
+
+
+def test_std_from_a_few_repeats_is_raised_where_chance_low():
+    # a std from 3 repeats is sigma sqrt(chi2_2 / 2): a tenth of its values are below sigma / 3,
+    # where a residual of 1 sigma would read as 3
+    s = noisy(apparent_mass(MODEL, F), "apparent_mass", 0.03, 0.0, 2, std=True)
+    chi = np.sqrt(np.random.default_rng(7).chisquare(2, F.size) / 2)
+    repeats = Spectrum(F, s.values, "apparent_mass", std=s.std * chi)
+    sigma = 0.03 / np.sqrt(2) * np.abs(apparent_mass(MODEL, F)) / s.magnitude
+    assert np.mean(repeats.std / s.std < 1 / 3) > 0.05
+    level = noise_level(repeats)
+    assert np.mean(level.magnitude < sigma / 2) < 0.02
+    assert np.median(level.magnitude / sigma) == pytest.approx(1.0, abs=0.25)
+
+
+@pytest.mark.parametrize("factor", [1 / 3, 1 / 10])
+def test_std_column_below_the_scatter_is_scaled_up_with_a_warning(factor):
+    # a standard error of the mean of 9 or 100 repeats given for the spectrum's own noise
+    s = noisy(apparent_mass(MODEL, F), "apparent_mass", 0.03, 1.5, 3, std=True)
+    level = noise_level(Spectrum(F, s.values, "apparent_mass", std=s.std * factor))
+    assert level.understated == pytest.approx(1 / factor, rel=0.25)
+    sigma = np.hypot(0.03, np.deg2rad(1.5)) / np.sqrt(2)  # per part, of the complex std
+    assert np.median(level.phase) == pytest.approx(sigma, rel=0.25)
+    assert "std column is" in level.warning("test am")
+    # a std column above the scatter (repeats that vary more than one record's noise) is kept
+    over = noise_level(Spectrum(F, s.values, "apparent_mass", std=s.std * 3))
+    assert over.understated == 1.0 and np.median(over.phase) == pytest.approx(3 * sigma, rel=0.1)
 
 
 def test_too_few_points_to_estimate_noise_is_refused():
