@@ -22,7 +22,8 @@ Sources, in order of preference:
     A ``coherence`` column (ordinary coherence ``gamma^2``): Bendat & Piersol's random error
     (*Random Data*, 4th ed., eq. 9.90) ``eps = sqrt(1 - gamma^2) / (|gamma| sqrt(2 n_d))`` is
     both the relative magnitude noise and the phase noise [rad]. With ``meta["n_averages"]``
-    (``n_d``) it is used as it is; without, the shape ``sqrt(1 - gamma^2) / |gamma|`` sets how
+    (``n_d``) it is checked as a std column is (a coherence estimate scatters too, and
+    overlapping segments are not independent averages); without, the shape ``sqrt(1 - gamma^2) / |gamma|`` sets how
     the noise varies with frequency and its scale is estimated from the scatter (below).
 ``estimated``
     The scatter of the data about a smooth curve: the fourth divided difference of
@@ -85,6 +86,18 @@ STD_CHANCE_LOW = 0.6
 #: A std column this many times below the data's scatter is scaled up to it (above the
 #: sqrt(2) by which a circular std understates a part that carries all the noise).
 STD_UNDERSTATED = 2.0
+#: What stated the noise, and why it may be below the scatter (the warning's words).
+_UNDERSTATED = {
+    "std": (
+        "the std column",
+        "a standard error given for a standard deviation, or a std of fewer repeats than the "
+        "spectrum averages",
+    ),
+    "coherence": (
+        "the noise its coherence and number of averages give",
+        "overlapping segments counted as independent averages, or fewer averages than stated",
+    ),
+}
 #: A spectrum whose level is at the floor on more than this share of points gets a warning.
 _FLOOR_WARN_SHARE = 0.5
 
@@ -117,11 +130,10 @@ class NoiseLevel:
         """Return the warning for spectrum `label` (the std column scaled up, the floor acting
         on most of it), empty when neither applies."""
         if self.understated > 1.0:
+            stated, why = _UNDERSTATED[self.source]
             return (
-                f"{label}: the std column is {self.understated:.2g} times smaller than the "
-                "scatter of the data (a standard error given for a standard deviation, or a std "
-                "of fewer repeats than the spectrum averages?); the noise is scaled up by that "
-                "factor"
+                f"{label}: {stated} is {self.understated:.2g} times smaller than the scatter of "
+                f"the data ({why}?); the noise is scaled up by that factor"
             )
         if self.floored <= _FLOOR_WARN_SHARE:
             return ""
@@ -206,26 +218,27 @@ def _floored(
     )
 
 
-def _from_std(spectrum: Spectrum) -> NoiseLevel:
-    """Return the noise of the ``std`` column, raised where chance-low or below the scatter."""
-    rel = spectrum.std / np.maximum(spectrum.magnitude, np.finfo(float).tiny) / np.sqrt(2)
+def _checked(spectrum: Spectrum, rel: np.ndarray, source: str) -> NoiseLevel:
+    """Return a stated noise `rel` (from ``std``, or ``coherence`` with its number of
+    averages), raised where chance-low and scaled up where below the data's scatter."""
     if rel.size <= LOCAL_WINDOW:
-        return _floored(rel, rel, "std")
+        return _floored(rel, rel, source)
     local = median_filter(rel, size=LOCAL_WINDOW, mode="nearest")
     rel = np.where(rel < STD_CHANCE_LOW * local, local, rel)
     if np.any(rel <= 0):  # mostly zero: no shape to check the scatter with
-        return _floored(rel, rel, "std")
+        return _floored(rel, rel, source)
     x = np.log(spectrum.freq_hz)
     scale = [float(_scatter(x, part, rel, local=False)[0] / rel[0]) for part in _parts(spectrum)]
     m, p = (rel * c if c > STD_UNDERSTATED else rel for c in scale)
     understated = max(scale) if max(scale) > STD_UNDERSTATED else 1.0
-    return _floored(m, p, "std", understated)
+    return _floored(m, p, source, understated)
 
 
 def noise_level(spectrum: Spectrum) -> NoiseLevel:
     """Return the relative noise of `spectrum` per frequency (see the module for the rules)."""
     if spectrum.std is not None:
-        return _from_std(spectrum)
+        rel = spectrum.std / np.maximum(spectrum.magnitude, np.finfo(float).tiny) / np.sqrt(2)
+        return _checked(spectrum, rel, "std")
     _check_points(spectrum)
     x = np.log(spectrum.freq_hz)
     if spectrum.coherence is not None:
@@ -233,8 +246,7 @@ def noise_level(spectrum: Spectrum) -> NoiseLevel:
         shape = np.maximum(np.sqrt((1 - g2) / g2), 1e-3)
         n_d = spectrum.meta.get("n_averages")
         if n_d:
-            eps = shape / np.sqrt(2.0 * float(n_d))
-            return _floored(eps, eps, "coherence")
+            return _checked(spectrum, shape / np.sqrt(2.0 * float(n_d)), "coherence")
         sm, sp = (_scatter(x, part, shape, local=False) for part in _parts(spectrum))
         return _floored(sm, sp, "coherence")
     ones = np.ones_like(x)

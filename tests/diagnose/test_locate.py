@@ -175,6 +175,25 @@ def test_noise_from_coherence_follows_bendat_and_piersol():
     assert np.median(ratio) == pytest.approx(1.0, abs=0.25)
 
 
+def test_coherence_with_too_many_averages_stated_is_scaled_up_with_a_warning():
+    # 10 independent averages stated as 40 (overlapping segments counted): the noise the
+    # coherence gives is half the scatter; stated as 10 when 40 were taken, it is kept
+    g2 = np.where((F > 100) & (F < 150), 0.5, 0.98)
+    rng = np.random.default_rng(4)
+    am = apparent_mass(MODEL, F)
+    for n_true, n_stated, factor in [(10, 40, 2.0), (40, 10, 1.0)]:
+        eps = np.sqrt((1 - g2) / g2) / np.sqrt(2 * n_true)
+        noise = eps * rng.standard_normal(F.size) + 1j * eps * rng.standard_normal(F.size)
+        measured = Spectrum(
+            F, am * np.exp(noise), "apparent_mass", coherence=g2, meta={"n_averages": n_stated}
+        )
+        level = noise_level(measured)
+        assert level.understated == pytest.approx(factor, rel=0.25)
+        assert ("number of averages" in level.warning("am")) == (factor > 1)
+        stated = np.maximum(np.sqrt((1 - g2) / g2) / np.sqrt(2 * n_stated), 0.005)
+        assert np.median(level.magnitude / stated) == pytest.approx(factor, rel=0.25)
+
+
 def test_local_noise_follows_noise_growing_with_frequency():
     sigma = 0.01 + 0.05 * (F - F[0]) / (F[-1] - F[0])  # 1 % at 10 Hz to 6 % at 400 Hz
     rng = np.random.default_rng(6)
