@@ -23,8 +23,9 @@ Sources, in order of preference:
     (*Random Data*, 4th ed., eq. 9.90) ``eps = sqrt(1 - gamma^2) / (|gamma| sqrt(2 n_d))`` is
     both the relative magnitude noise and the phase noise [rad]. With ``meta["n_averages"]``
     (``n_d``) it is checked as a std column is (a coherence estimate scatters too, and
-    overlapping segments are not independent averages); without, the shape ``sqrt(1 - gamma^2) / |gamma|`` sets how
-    the noise varies with frequency and its scale is estimated from the scatter (below).
+    overlapping segments are not independent averages); without, the shape
+    ``sqrt(1 - gamma^2) / |gamma|`` sets how the noise varies with frequency and its scale is
+    estimated from the scatter (below).
 ``estimated``
     The scatter of the data about a smooth curve: the fourth divided difference of
     ``log(values)`` (log modulus and unwrapped phase, separately) over five neighbouring
