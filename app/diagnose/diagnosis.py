@@ -575,6 +575,8 @@ def _relaxation_or_high_pass(result: Search, evidence: Evidence, limitations: li
     if "glove_viscoelasticity" not in result.order or "k_mx" not in result.chosen.free:
         return False
     glove = [q for q in ("dynamic_stiffness", "transmissibility") if q in evidence.spectra]
+    if not glove:
+        return False
     lowest = min(float(evidence.spectra[q].freq_hz[evidence.keep[q]].min()) for q in glove)
     v = result.chosen.values
     if v["k_mx"] <= 0 or v["f_mx"] >= lowest:

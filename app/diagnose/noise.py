@@ -12,8 +12,8 @@ Sources, in order of preference:
     itself (from 3 repeats, one value in ten is below a third of the true one), and a point
     whose std is chance-low reads as a many-sigma mismatch: on a spectrum of more than
     `LOCAL_WINDOW` frequencies a level below `STD_CHANCE_LOW` of the running median of its
-    `LOCAL_WINDOW` neighbours is raised to that median (a smooth std column is unchanged, also
-    by its share of the measured magnitude's noise; a high value is kept). The
+    `LOCAL_WINDOW` neighbours is raised to that median (a smooth std column, divided by a
+    measured magnitude that carries 3-8 % noise, is unchanged; a high value is kept). The
     column is then checked against the data: when the scatter (below) with the std column's
     shape is more than `STD_UNDERSTATED` times the column, in either part, that part's level is
     scaled up to the scatter and a warning names the factor (a standard error given for a
@@ -118,7 +118,8 @@ class NoiseLevel:
     floored : float
         Share of the points whose level is the noise floor (in either part) [1].
     understated : float
-        Factor by which a ``std`` column was below the data's scatter and scaled up (1: not).
+        Factor by which the stated noise (a ``std`` column, or a coherence with its number of
+        averages) was below the data's scatter and scaled up (1: not).
     """
 
     magnitude: np.ndarray
@@ -229,6 +230,7 @@ def _checked(spectrum: Spectrum, rel: np.ndarray, source: str) -> NoiseLevel:
     if np.any(rel <= 0):  # mostly zero: no shape to check the scatter with
         return _floored(rel, rel, source)
     x = np.log(spectrum.freq_hz)
+    # the scatter with the shape `rel` is ``c * rel``: c is how far the statement is too low
     scale = [float(_scatter(x, part, rel, local=False)[0] / rel[0]) for part in _parts(spectrum)]
     m, p = (rel * c if c > STD_UNDERSTATED else rel for c in scale)
     understated = max(scale) if max(scale) > STD_UNDERSTATED else 1.0
