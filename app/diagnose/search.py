@@ -1527,6 +1527,8 @@ def _rival(sr: _Searcher, s: SetFit, effect: str) -> RivalFit | None:
     own = set(sr.modules[effect].PARAMETERS)
     best = None
     for rival in rivals:
+        if not set(rival.needs) <= set(others.effects):
+            continue
         replaced = tuple(n for n in rival.replaces if n in s.free)
         if rival.replaces and not replaced:
             continue

@@ -285,6 +285,27 @@ def test_out_of_vocabulary_resonance_is_described_not_named():
 
 
 @pytest.mark.slow
+def test_a_tissue_layer_beside_an_arm_faces_the_rest_of_the_arm():
+    # a two-segment arm held at the shoulder, read off a figure (3 significant digits, 0.5 deg):
+    # at that precision the one-segment arm leaves a mode that a tissue layer took up, both
+    # named at probability 1, verdict "explained"; the rest of the arm fits about as well
+    clean = spectra(two_segment_arm(paper_model()))
+    read = {}
+    for q, s in clean.items():
+        mag = np.abs(s.values)
+        step = 10.0 ** (np.floor(np.log10(mag)) - 2)
+        phase = np.deg2rad(np.round(np.angle(s.values, deg=True) / 0.5) * 0.5)
+        read[q] = Spectrum(s.freq_hz, np.round(mag / step) * step * np.exp(1j * phase), q)
+    result = diagnose(read)
+    assert result.verdict != "explained"
+    names = {e.effect: e.probability for e in result.left_out}
+    assert "arm_inertia" in names
+    if "tissue_layer" in names:
+        assert names["tissue_layer"] <= 0.5
+        assert any("the rest of the arm" in n for n in result.limitations)
+
+
+@pytest.mark.slow
 def test_unexplained_features_are_the_datas_not_the_refits():
     # a transmissibility read with the other sign convention (phase leads); the apparent mass
     # and the dynamic stiffness are the model's own, so no feature of theirs can be reported,

@@ -197,6 +197,9 @@ class Rival:
         ``admissible(model, freq_hz, values) -> str``: why the fitted rival (`model` with it,
         fitted `values`, on the supplied frequencies [Hz]) is not physical, or empty; a
         rival that is not does not count.
+    needs : tuple of str
+        Effects the set must hold besides the effect for the rival to stand in for it (the
+        rest of an arm needs the arm); empty: none.
     """
 
     name: str
@@ -210,6 +213,7 @@ class Rival:
     advice: str
     replaces: tuple[str, ...] = ()
     admissible: Callable[[Model, np.ndarray, dict], str] | None = None
+    needs: tuple[str, ...] = ()
 
     def apply(self, model: Model) -> Model:
         """Return `model` with the rival added."""

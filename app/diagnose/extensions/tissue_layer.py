@@ -31,6 +31,10 @@ less damped than the tissue below it, so that the truth-equivalent points of lay
 at small shares and damping factors (``q_layer`` 0.002-0.06, ``eta_layer`` 0.01-0.03), which the
 grid reaches.
 
+Rival: beside a named arm, the rest of the arm (an upper arm behind the elbow, held at the
+shoulder: `rivals`) adds a mode to the hand as the layer does; the one-segment arm candidate
+short of a real arm leaves one, which the layer would otherwise take up.
+
 Reference: Wu, Dong et al., J. Biomech. 37 (2004) 1921 (multi-layer finger tissue); Dong et
 al., J. Sound Vib. 2005, on palm tissue layers and hand-arm apparent mass; ISO 10068:2012 (the
 tissue masses of its lumped hand-arm models).
@@ -38,11 +42,18 @@ tissue masses of its lumped hand-arm models).
 
 from __future__ import annotations
 
-from app.physics import LumpedSystem, Model, Parameter, ParameterTable, complex_element
+from app.physics import (
+    LumpedSystem,
+    Model,
+    Parameter,
+    ParameterTable,
+    complex_element,
+    spring_damper,
+)
 
-from . import CONTRACT
+from . import CONTRACT, Rival
 
-__all__ = [*CONTRACT, "ZETA_RANGE", "admissible", "plausible"]
+__all__ = [*CONTRACT, "ZETA_RANGE", "admissible", "plausible", "rivals"]
 
 name = "tissue_layer"
 title = "A further tissue layer at the contact"
@@ -134,3 +145,70 @@ def transform(system: LumpedSystem, p: dict) -> LumpedSystem:
 def apply(model: Model) -> Model:
     """Return `model` with the layered palm tissue."""
     return model.vary(name, PARAMETERS, stage, transform)
+
+
+def _rest_of_arm(system: LumpedSystem, p: dict) -> LumpedSystem:
+    """Return the hand `system` with an upper arm behind the arm's DOF (behind the palm when
+    the model has no arm), held to the body at the shoulder."""
+    behind = "arm" if "arm" in system.dofs else "z1"
+    return system.with_changes(
+        dofs=("upper",),
+        mass={("upper", "upper"): p["m_up"]},
+        elements=(
+            spring_damper("k_up/c_up", (behind, "upper"), p["k_up"], p["c_up"]),
+            spring_damper("k_sh/c_sh", ("upper",), p["k_sh"], p["c_sh"]),
+        ),
+    )
+
+
+def _describe_rest_of_arm(v: dict) -> str:
+    parts = [
+        f"{v[n]:.3g} {unit} {what}"
+        for n, unit, what in (
+            ("k_up", "N/m", "at the elbow"),
+            ("k_sh", "N/m", "at the shoulder"),
+        )
+        if n in v
+    ]
+    held = f" ({', '.join(parts)})" if parts else ""
+    return f"an upper arm of {v['m_up']:.2g} kg behind the arm{held}"
+
+
+#: Beside a named arm, a tissue layer adds a second mode to the hand; so does the rest of the
+#: arm (the candidate arm is one segment, free behind the wrist; a real arm is a forearm and an
+#: upper arm, held at the shoulder). With the arm's form short of the truth, the tissue layer
+#: takes up what the arm leaves (on a fine grid, or noise-free data, a two-segment arm was named
+#: an arm and a tissue layer at probability 1). This rival is that rest of the arm in its place.
+rivals = (
+    Rival(
+        name="upper_arm",
+        title="the rest of the arm (an upper arm behind the elbow, held at the shoulder)",
+        stage="hand",
+        PARAMETERS=ParameterTable(
+            [
+                Parameter("m_up", "kg", 0.0, (0.0, 5.0), "upper arm mass", "mass"),
+                Parameter("k_up", "N/m", 5e3, (10.0, 1e7), "elbow stiffness", "stiffness"),
+                Parameter("c_up", "N*s/m", 20.0, (0.01, 5e3), "elbow damping", "damping"),
+                Parameter("k_sh", "N/m", 0.0, (0.0, 1e6), "shoulder stiffness", "stiffness"),
+                Parameter("c_sh", "N*s/m", 0.0, (0.0, 5e3), "shoulder damping", "damping"),
+            ]
+        ),
+        plausible={"m_up": (0.1, 5.0)},
+        grid={
+            "m_up": (0.5, 1.5),
+            "k_up": (2e3, 2e4),
+            "c_up": (10.0, 50.0),
+            "k_sh": (0.0, 1e3),
+            "c_sh": (0.0, 50.0),
+        },
+        transform=_rest_of_arm,
+        describe=_describe_rest_of_arm,
+        advice=(
+            "A layered palm tissue and the rest of the arm both add a mode to the hand: measure "
+            "the apparent mass down to a few hertz (where the arm's segments move with the "
+            "palm and the shoulder holds them) and the transmissibility to the palm over a wide "
+            "band, to tell them apart."
+        ),
+        needs=("arm_inertia",),
+    ),
+)
