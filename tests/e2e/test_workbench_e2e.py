@@ -230,6 +230,7 @@ def test_fit_table_after_calibration(page, server, spectrum_files):
 def test_residual_panels_show_the_servers_normalised_residuals(page, server):
     import httpx
     import numpy as np
+    from scipy.ndimage import median_filter
 
     from app.diagnose.noise import FLOOR_MAGNITUDE, FLOOR_PHASE
 
@@ -255,8 +256,12 @@ def test_residual_panels_show_the_servers_normalised_residuals(page, server):
         measured = np.array(data["real"]) + 1j * np.array(data["imag"])
         model = httpx.post(f"{server}/api/predict", json={"frequency_hz": f.tolist()}).json()
         model = np.array(model["model"][q]["real"]) + 1j * np.array(model["model"][q]["imag"])
-        # independent reference: ln(model / measured) per relative noise std / (|m| sqrt 2)
+        # independent reference: ln(model / measured) per relative noise std / (|m| sqrt 2),
+        # a value below 0.6 of the running median of its 41 neighbours raised to it (a std
+        # from few repeats scatters; docs/diagnosis.md), the column not below the scatter
         rel = np.array(data["std"]) / np.abs(measured) / np.sqrt(2)
+        local = median_filter(rel, size=41, mode="nearest")
+        rel = np.where(rel < 0.6 * local, local, rel)
         ratio = np.log(model / measured)
         np.testing.assert_allclose(shown["residual-mag"][0], f)
         np.testing.assert_allclose(
