@@ -574,9 +574,8 @@ def _relaxation_or_high_pass(result: Search, evidence: Evidence, limitations: li
     """
     if "glove_viscoelasticity" not in result.order or "k_mx" not in result.chosen.free:
         return False
+    # named, the candidate was testable: one of the quantities of its signature is supplied
     glove = [q for q in ("dynamic_stiffness", "transmissibility") if q in evidence.spectra]
-    if not glove:
-        return False
     lowest = min(float(evidence.spectra[q].freq_hz[evidence.keep[q]].min()) for q in glove)
     v = result.chosen.values
     if v["k_mx"] <= 0 or v["f_mx"] >= lowest:
@@ -777,7 +776,7 @@ def diagnose(
                 + "."
             )
     improved_pred = evaluate(improved_model, evidence, improved_params)
-    if remaining and remaining is not mismatches:
+    if remaining:
         remaining = _of_the_data(remaining, mismatches, limitations)
     unread = {f.quantity for f in insane}  # a shape read off misread data says nothing
     unexplained = tuple(

@@ -1518,7 +1518,8 @@ def _rival(sr: _Searcher, s: SetFit, effect: str) -> RivalFit | None:
     pinned at a bound, or not physical (its ``admissible``), does not count; nor does one
     whose parameters to replace are not free in `s`.
     """
-    rivals = getattr(sr.modules[effect], "rivals", ())
+    held = set(s.effects) - {effect}
+    rivals = [r for r in getattr(sr.modules[effect], "rivals", ()) if set(r.needs) <= held]
     if not rivals:
         return None
     others = sr.without(s, effect)
@@ -1527,8 +1528,6 @@ def _rival(sr: _Searcher, s: SetFit, effect: str) -> RivalFit | None:
     own = set(sr.modules[effect].PARAMETERS)
     best = None
     for rival in rivals:
-        if not set(rival.needs) <= set(others.effects):
-            continue
         replaced = tuple(n for n in rival.replaces if n in s.free)
         if rival.replaces and not replaced:
             continue

@@ -162,16 +162,9 @@ def _rest_of_arm(system: LumpedSystem, p: dict) -> LumpedSystem:
 
 
 def _describe_rest_of_arm(v: dict) -> str:
-    parts = [
-        f"{v[n]:.3g} {unit} {what}"
-        for n, unit, what in (
-            ("k_up", "N/m", "at the elbow"),
-            ("k_sh", "N/m", "at the shoulder"),
-        )
-        if n in v
-    ]
-    held = f" ({', '.join(parts)})" if parts else ""
-    return f"an upper arm of {v['m_up']:.2g} kg behind the arm{held}"
+    joints = (("k_up", "elbow"), ("k_sh", "shoulder"))
+    held = ", ".join(f"{v[n]:.3g} N/m at the {joint}" for n, joint in joints if n in v)
+    return f"an upper arm of {v['m_up']:.2g} kg behind the arm" + (f" ({held})" if held else "")
 
 
 #: Beside a named arm, a tissue layer adds a second mode to the hand; so does the rest of the
