@@ -42,6 +42,16 @@ input (a curve computed from a published model, or digitised from a figure, whos
 digitising precision) would otherwise give residuals of thousands of standard deviations for
 differences nobody could measure. When the floor governs most of a spectrum a warning names it.
 
+**Rounding** (`rounding`): values copied from a table or written with few digits are quantised,
+and their error is the rounding's, not the scatter's: on a smooth curve neighbouring points
+round alike, so the fourth differences see less than the rounding puts in each point. Where
+(nearly) every value of a representation is a whole number of one step (the magnitude to
+``N`` significant digits or to fixed decimals, the real and imaginary parts to fixed decimals,
+the phase to a step in degrees), the rounding error, uniform over the step, has the standard
+deviation ``step / sqrt(12)`` (relative to the magnitude for the magnitude, the real and
+imaginary parts; in radians for the phase), and it bounds that part's level from below like the
+floor. Where it governs a share of the spectrum a warning names it.
+
 **Outliers**: a point whose value departs from the smooth curve through its six neighbours
 (a least-squares cubic in log frequency, the point itself left out) by more than
 `OUTLIER_SD` noise standard deviations, in magnitude or phase, and more than any point within
@@ -67,6 +77,7 @@ __all__ = [
     "estimate_noise",
     "noise_level",
     "outliers",
+    "rounding",
 ]
 
 #: Floor of the relative magnitude noise [1] (0.5 %: the precision of a careful digitisation;
@@ -101,6 +112,14 @@ _UNDERSTATED = {
 }
 #: A spectrum whose level is at the floor on more than this share of points gets a warning.
 _FLOOR_WARN_SHARE = 0.5
+#: Share of a representation's values that must be whole numbers of one step for it to count
+#: as rounded (a few hand-edited or unrounded values allowed).
+ROUNDED_SHARE = 0.95
+#: A spectrum whose level is its rounding's on more than this share of points gets a warning.
+_ROUNDING_WARN_SHARE = 0.1
+#: Significant digits and step exponents tried (steps 1, 2 and 5 times a power of ten).
+_DIGITS = range(1, 9)
+_STEPS = np.array([m * 10.0**e for e in range(-9, 4) for m in (1.0, 2.0, 5.0)])
 
 
 @dataclass(frozen=True)
@@ -120,6 +139,9 @@ class NoiseLevel:
     understated : float
         Factor by which the stated noise (a ``std`` column, or a coherence with its number of
         averages) was below the data's scatter and scaled up (1: not).
+    rounding : str
+        How the values are rounded (`rounding`), where the rounding error sets the level at
+        more than a tenth of the points; empty otherwise.
     """
 
     magnitude: np.ndarray
@@ -127,6 +149,7 @@ class NoiseLevel:
     source: str
     floored: float = 0.0
     understated: float = 1.0
+    rounding: str = ""
 
     def warning(self, label: str) -> str:
         """Return the warning for spectrum `label` (the std column scaled up, the floor acting
@@ -136,6 +159,12 @@ class NoiseLevel:
             return (
                 f"{label}: {stated} is {self.understated:.2g} times smaller than the scatter of "
                 f"the data ({why}?); the noise is scaled up by that factor"
+            )
+        if self.rounding:
+            return (
+                f"{label}: {self.rounding}; the rounding error (uniform over the step) bounds "
+                "the noise from below there, so a mismatch smaller than the rounding is not "
+                "read as physics"
             )
         if self.floored <= _FLOOR_WARN_SHARE:
             return ""
@@ -207,34 +236,102 @@ def estimate_noise(spectrum: Spectrum) -> tuple[float, float]:
     return tuple(float(_scatter(x, part, ones, local=False)[0]) for part in _parts(spectrum))
 
 
+def _whole(x: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """Return where `x` is a whole number of `step` (to the precision of a parsed decimal)."""
+    n = x / step
+    return np.abs(n - np.round(n)) <= 1e-6 * np.maximum(1.0, np.abs(n))
+
+
+def _step(x: np.ndarray) -> float:
+    """Return the coarsest of `_STEPS` of which at least `ROUNDED_SHARE` of the non-zero
+    values `x` are whole numbers, or 0 (not rounded, or too few values to tell)."""
+    x = x[x != 0]
+    if x.size < 8:
+        return 0.0
+    share = np.mean(_whole(x[:, None], _STEPS[None, :]), axis=0)
+    rounded = np.flatnonzero(share >= ROUNDED_SHARE)
+    return float(_STEPS[rounded[-1]]) if rounded.size else 0.0
+
+
+def rounding(spectrum: Spectrum) -> tuple[np.ndarray, np.ndarray, str]:
+    """Return the standard deviations that the rounding of `spectrum`'s values puts in each
+    part, ``(relative magnitude [1], phase [rad])`` per point (zeros where not rounded), and a
+    description of the rounding found (empty when none).
+
+    The representations tried are those a file holds: the magnitude to significant digits or
+    to a fixed step, the real and imaginary parts to a fixed step (each spreading a complex
+    error of sd ``step / sqrt(12)`` over both parts), the phase to a step in degrees.
+    """
+    v = spectrum.values
+    m = np.abs(v)
+    zero = np.zeros(m.size)
+    if m.size < 8 or not np.all(m > 0):
+        return zero, zero, ""
+    sd_m, sd_p, found = zero.copy(), zero.copy(), []
+    exponent = np.floor(np.log10(m))
+    mantissa = m / 10.0**exponent
+    for digits in _DIGITS:
+        if np.mean(_whole(mantissa, np.full(m.size, 10.0 ** (1 - digits)))) >= ROUNDED_SHARE:
+            sd_m = np.maximum(sd_m, 10.0 ** (exponent + 1 - digits) / np.sqrt(12) / m)
+            found.append(f"magnitudes to {digits} significant digit{'s' * (digits > 1)}")
+            break
+    step = _step(m)
+    if step:
+        sd_m = np.maximum(sd_m, step / np.sqrt(12) / m)
+        found.append(f"magnitudes to steps of {step:g}")
+    for part, x in (("real", v.real), ("imaginary", v.imag)):
+        step = _step(x)
+        if step:
+            sd = step / np.sqrt(12) / m
+            sd_m, sd_p = np.maximum(sd_m, sd), np.maximum(sd_p, sd)
+            found.append(f"{part} parts to steps of {step:g}")
+    step = _step(np.angle(v, deg=True))
+    if step:
+        sd_p = np.maximum(sd_p, np.deg2rad(step) / np.sqrt(12))
+        found.append(f"phases to steps of {step:g} deg")
+    return sd_m, sd_p, ", ".join(found)
+
+
 def _floored(
-    magnitude: np.ndarray, phase: np.ndarray, source: str, understated: float = 1.0
+    magnitude: np.ndarray,
+    phase: np.ndarray,
+    source: str,
+    understated: float = 1.0,
+    spectrum: Spectrum | None = None,
 ) -> NoiseLevel:
+    """Return the level bounded from below by the floor and by the rounding of `spectrum`'s
+    values (when given)."""
     low = (magnitude < FLOOR_MAGNITUDE) | (phase < FLOOR_PHASE)
-    return NoiseLevel(
-        np.maximum(magnitude, FLOOR_MAGNITUDE),
-        np.maximum(phase, FLOOR_PHASE),
-        source,
-        float(np.mean(low)),
-        understated,
-    )
+    magnitude = np.maximum(magnitude, FLOOR_MAGNITUDE)
+    phase = np.maximum(phase, FLOOR_PHASE)
+    text = ""
+    if spectrum is not None:
+        sd_m, sd_p, found = rounding(spectrum)
+        governs = (sd_m > magnitude) | (sd_p > phase)
+        if np.mean(governs) > _ROUNDING_WARN_SHARE:
+            text = f"values rounded ({found}): the rounding sets the noise at " + (
+                f"{100 * np.mean(governs):.0f} % of its frequencies"
+            )
+        low &= ~governs
+        magnitude, phase = np.maximum(magnitude, sd_m), np.maximum(phase, sd_p)
+    return NoiseLevel(magnitude, phase, source, float(np.mean(low)), understated, text)
 
 
 def _checked(spectrum: Spectrum, rel: np.ndarray, source: str) -> NoiseLevel:
     """Return a stated noise `rel` (from ``std``, or ``coherence`` with its number of
     averages), raised where chance-low and scaled up where below the data's scatter."""
     if rel.size <= LOCAL_WINDOW:
-        return _floored(rel, rel, source)
+        return _floored(rel, rel, source, spectrum=spectrum)
     local = median_filter(rel, size=LOCAL_WINDOW, mode="nearest")
     rel = np.where(rel < STD_CHANCE_LOW * local, local, rel)
     if np.any(rel <= 0):  # mostly zero: no shape to check the scatter with
-        return _floored(rel, rel, source)
+        return _floored(rel, rel, source, spectrum=spectrum)
     x = np.log(spectrum.freq_hz)
     # the scatter with the shape `rel` is ``c * rel``: c is how far the statement is too low
     scale = [float(_scatter(x, part, rel, local=False)[0] / rel[0]) for part in _parts(spectrum)]
     m, p = (rel * c if c > STD_UNDERSTATED else rel for c in scale)
     understated = max(scale) if max(scale) > STD_UNDERSTATED else 1.0
-    return _floored(m, p, source, understated)
+    return _floored(m, p, source, understated, spectrum)
 
 
 def noise_level(spectrum: Spectrum) -> NoiseLevel:
@@ -251,10 +348,10 @@ def noise_level(spectrum: Spectrum) -> NoiseLevel:
         if n_d:
             return _checked(spectrum, shape / np.sqrt(2.0 * float(n_d)), "coherence")
         sm, sp = (_scatter(x, part, shape, local=False) for part in _parts(spectrum))
-        return _floored(sm, sp, "coherence")
+        return _floored(sm, sp, "coherence", spectrum=spectrum)
     ones = np.ones_like(x)
     sm, sp = (_scatter(x, part, ones, local=True) for part in _parts(spectrum))
-    return _floored(sm, sp, "estimated")
+    return _floored(sm, sp, "estimated", spectrum=spectrum)
 
 
 def _leave_one_out(x: np.ndarray, part: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

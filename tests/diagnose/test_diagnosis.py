@@ -401,6 +401,23 @@ def test_noise_free_input_gives_finite_scores_and_the_floor_warning():
         assert np.all(level.magnitude >= FLOOR_MAGNITUDE)
 
 
+def test_a_table_rounded_to_two_digits_is_not_read_as_physics():
+    # a curve copied from a table: magnitudes to 2 significant digits (steps up to 5 %),
+    # phases to whole degrees; before the rounding bounded the noise this came back
+    # `unexplained`, the steps read as many-sigma mismatches
+    rounded = {}
+    for q, sp in spectra(paper_model()).items():
+        m = sp.magnitude
+        step = 10.0 ** (np.floor(np.log10(m)) - 1)
+        ph = np.round(np.angle(sp.values, deg=True))
+        values = np.round(m / step) * step * np.exp(1j * np.deg2rad(ph))
+        rounded[q] = Spectrum(sp.freq_hz, values, q)
+    d = to_json(diagnose(rounded))
+    check_contract(d, QUANTITIES)
+    assert d["verdict"] == "no_mismatch", d["unexplained"]
+    assert any("2 significant digits" in w and "steps of 1 deg" in w for w in d["warnings"])
+
+
 @pytest.mark.slow
 def test_same_data_same_diagnosis_whatever_the_start_parameters():
     ds = make_dataset("glove_viscoelasticity", 1)

@@ -68,6 +68,56 @@ def test_std_column_below_the_scatter_is_scaled_up_with_a_warning(factor):
     assert over.understated == 1.0 and np.median(over.phase) == pytest.approx(3 * sigma, rel=0.1)
 
 
+def _rounded(values, digits=None, step=None, phase_step_deg=None, parts=False):
+    """Return `values` rounded as a table would be: the magnitude to `digits` significant
+    digits or to `step`, or (`parts`) the real and imaginary parts to `step`; the phase to
+    `phase_step_deg`."""
+    if parts:
+        return np.round(values.real / step) * step + 1j * np.round(values.imag / step) * step
+    m = np.abs(values)
+    if digits:
+        e = 10.0 ** (np.floor(np.log10(m)) + 1 - digits)
+        m = np.round(m / e) * e
+    elif step:
+        m = np.round(m / step) * step
+    ph = np.angle(values, deg=True)
+    if phase_step_deg:
+        ph = np.round(ph / phase_step_deg) * phase_step_deg
+    return m * np.exp(1j * np.deg2rad(ph))
+
+
+def test_rounded_values_get_the_rounding_error_as_their_noise_with_a_warning():
+    am = apparent_mass(MODEL, F)
+    # two significant digits: the error is uniform over 10^(e - 1), sd step / sqrt(12)
+    s = Spectrum(F, _rounded(am, digits=2, phase_step_deg=2.0), "apparent_mass")
+    level = noise_level(s)
+    step = 10.0 ** (np.floor(np.log10(s.magnitude)) - 1)
+    expected = step / np.sqrt(12) / s.magnitude
+    assert np.all(level.magnitude >= expected * (1 - 1e-9))
+    assert np.all(level.phase >= np.deg2rad(2.0) / np.sqrt(12) * (1 - 1e-9))
+    governed = expected > level.magnitude * (1 - 1e-9)
+    assert np.mean(governed) > 0.5  # the scatter of a quantised smooth curve reads less
+    warning = level.warning("am")
+    assert "2 significant digits" in warning and "steps of 2 deg" in warning
+    # real and imaginary parts to a fixed step: both parts of every point
+    parts = Spectrum(F, _rounded(am, step=0.01, parts=True), "apparent_mass")
+    level = noise_level(parts)
+    floor = 0.01 / np.sqrt(12) / parts.magnitude
+    assert np.all(level.magnitude >= floor * (1 - 1e-9))
+    assert np.all(level.phase >= floor * (1 - 1e-9))
+    assert "real parts to steps of 0.01" in level.warning("am")
+
+
+def test_unrounded_or_finely_rounded_values_keep_their_scatter():
+    s = noisy(apparent_mass(MODEL, F), "apparent_mass", 0.03, 2.0, 4)
+    plain = noise_level(s)
+    assert not plain.rounding and not plain.warning("am")
+    # six significant digits (a CSV written with %g) are far below the noise: no change
+    six = noise_level(Spectrum(F, _rounded(s.values, digits=6), "apparent_mass"))
+    assert not six.rounding
+    assert np.allclose(six.magnitude, plain.magnitude, rtol=1e-3)
+
+
 def test_too_few_points_to_estimate_noise_is_refused():
     s = Spectrum(F[:5], apparent_mass(MODEL, F[:5]), "apparent_mass")
     with pytest.raises(ValueError, match="too few to estimate the noise"):
