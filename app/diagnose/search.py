@@ -261,11 +261,9 @@ class SetFit:
         """``{quantity: max(1, chi2_q / (n_q (1 - k / n)))}`` times the quantity's residual
         `correlation_inflation`: each measured quantity (its own test, noise and misfit) has
         its own."""
-        share = 1.0 - self.k / max(self.n, 1)
-        return {
-            q: max(1.0, chi2 / max(self.n_by_quantity[q] * share, 1.0)) * self.inflation.get(q, 1.0)
-            for q, chi2 in self.chi2_by_quantity.items()
-        }
+        return dispersions(
+            self.chi2_by_quantity, self.n_by_quantity, self.inflation, self.k, self.n
+        )
 
     def scaled_chi2(self, c: dict) -> float:
         """Return ``sum_q chi2_q / c_q``: the chi-square in units of the dispersions `c`."""
@@ -306,6 +304,16 @@ class RivalFit:
     @property
     def cap(self) -> float:
         return max(self.probability, 0.5)
+
+
+def dispersions(chi2_by_quantity: dict, n_by_quantity: dict, inflation: dict, k: int, n: int):
+    """Return ``{quantity: max(1, chi2_q / (n_q (1 - k / n))) * inflation_q}`` of a fit with
+    `k` free parameters and `n` fitted real residuals (`SetFit.dispersion`)."""
+    share = 1.0 - k / max(n, 1)
+    return {
+        q: max(1.0, chi2 / max(n_by_quantity[q] * share, 1.0)) * inflation.get(q, 1.0)
+        for q, chi2 in chi2_by_quantity.items()
+    }
 
 
 def bic_difference(small: SetFit, large: SetFit) -> float:
@@ -1514,17 +1522,17 @@ def _rival(sr: _Searcher, s: SetFit, effect: str) -> RivalFit | None:
     rival that ``replaces`` some of its parameters while others stay free, to the set with
     those at their null) and fitted (that set's free parameters and the rival's) from its fit
     with the rival's grid, and from `s`'s own fit with the rival at its null; BIC with the
-    dispersions of `s` (as in `bic_difference`). A rival fitted outside its plausible range,
-    pinned at a bound, or not physical (its ``admissible``), does not count; nor does one
-    whose parameters to replace are not free in `s`.
+    dispersions of the model with more parameters (`bic_difference`, the rival as ``large``).
+    A rival with ``optional`` parameters is fitted with them at their null too, and the better
+    form counts. A rival fitted outside its plausible range, pinned at a bound, or not physical
+    (its ``admissible``), does not count; nor does one whose parameters to replace are not free
+    in `s`.
     """
     held = set(s.effects) - {effect}
     rivals = [r for r in getattr(sr.modules[effect], "rivals", ()) if set(r.needs) <= held]
     if not rivals:
         return None
     others = sr.without(s, effect)
-    ln_n, c = np.log(s.n), s.dispersion
-    bic = s.scaled_chi2(c) + s.k * ln_n
     own = set(sr.modules[effect].PARAMETERS)
     best = None
     for rival in rivals:
@@ -1540,27 +1548,52 @@ def _rival(sr: _Searcher, s: SetFit, effect: str) -> RivalFit | None:
             replaced, null_part = (), {}
             model = rival.apply(others.model)
             values, free = others.values, list(others.free)
-        names = list(rival.PARAMETERS)
         null = rival.PARAMETERS.defaults()
         base = {n: v for n, v in s.values.items() if n in model.params}
-        starts = [dict(base, **null_part, **null)] + [
-            dict(values, **dict(zip(rival.grid, point, strict=True)))
-            for point in itertools.product(*rival.grid.values())
-        ]
-        free = [*free, *names]
-        f = sr.fit(model, starts, free, sr.masks, POLISH_STEPS)
-        if any(_outside_plausible(rival, f, n) or _pinned(rival, f, n) for n in names):
-            continue
-        if rival.admissible is not None and rival.admissible(model, sr.freq_hz, f.values):
-            continue
-        r = normalised_residuals(sr.evidence, evaluate(model, sr.evidence, f.values))
-        score = sum(v / c[q] for q, v in _chi2_by_quantity(r, sr.masks).items())
-        fit = RivalFit(
-            rival, {n: f.values[n] for n in names}, bic - score - len(free) * ln_n, replaced
-        )
-        if best is None or fit.delta_bic > best.delta_bic:
-            best = fit
+        forms = [list(rival.PARAMETERS)]
+        if rival.optional:  # the nested form, the element the data may not see at its null
+            forms.append([n for n in rival.PARAMETERS if n not in rival.optional])
+        for names in forms:
+            grid = {n: v for n, v in rival.grid.items() if n in names}
+            starts = [dict(base, **null_part, **null)] + [
+                {**values, **null, **dict(zip(grid, point, strict=True))}
+                for point in itertools.product(*grid.values())
+            ]
+            fit = _rival_fit(sr, s, rival, model, starts, [*free, *names], names, replaced)
+            if fit is not None and (best is None or fit.delta_bic > best.delta_bic):
+                best = fit
     return best
+
+
+def _rival_fit(
+    sr: _Searcher, s: SetFit, rival: extensions.Rival, model: Model, starts, free, names,
+    replaced,
+) -> RivalFit | None:  # fmt: skip
+    """Return the rival fitted from `starts` (`free` parameters, its own `names`) against set
+    `s`, or None when it does not count (implausible, pinned, not admissible)."""
+    f = sr.fit(model, starts, free, sr.masks, POLISH_STEPS)
+    if any(_outside_plausible(rival, f, n) or _pinned(rival, f, n) for n in names):
+        return None
+    if rival.admissible is not None and rival.admissible(model, sr.freq_hz, f.values):
+        return None
+    r = normalised_residuals(sr.evidence, evaluate(model, sr.evidence, f.values))
+    chi2 = _chi2_by_quantity(r, sr.masks)
+    # the dispersions of the model with more parameters, as in `bic_difference` (the rival in
+    # the place of `large`): a rival that fits exactly where `s` leaves a smooth misfit is not
+    # judged by the dispersions of that misfit
+    c = dispersions(
+        chi2, sr.n_by_quantity, correlation_inflation(r, sr.masks), len(free), f.n_points
+    )
+    if len(free) < s.k:
+        c = {q: max(v, s.dispersion[q]) for q, v in c.items()}
+    ln_n = np.log(s.n)
+    score = sum(v / c[q] for q, v in chi2.items())
+    return RivalFit(
+        rival,
+        {n: f.values[n] for n in rival.PARAMETERS},
+        s.scaled_chi2(c) + s.k * ln_n - score - len(free) * ln_n,
+        replaced,
+    )
 
 
 def _unknown_chi2(sr: _Searcher, s: SetFit) -> tuple[dict, float]:

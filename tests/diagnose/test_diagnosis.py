@@ -419,6 +419,17 @@ def test_a_table_rounded_to_two_digits_is_not_read_as_physics():
 
 
 @pytest.mark.slow
+def test_a_noise_free_two_segment_arm_is_not_given_a_tissue_layer():
+    # computed from a published-style model (no noise, the floor governs): the arm's second
+    # segment is the tissue layer's rival, which fits it exactly; judged by the dispersions
+    # of the tissue layer's smooth misfit it lost, and the layer was named at 0.99
+    d = to_json(diagnose(spectra(two_segment_arm(paper_model()))))
+    named = {e["effect"]: e["probability"] for e in d["left_out"]}
+    assert "arm_inertia" in named, d["left_out"]
+    assert named.get("tissue_layer", 0.0) < 2 / 3, d["left_out"]
+
+
+@pytest.mark.slow
 def test_same_data_same_diagnosis_whatever_the_start_parameters():
     ds = make_dataset("glove_viscoelasticity", 1)
     a = to_json(diagnose(ds.data))

@@ -200,6 +200,10 @@ class Rival:
     needs : tuple of str
         Effects the set must hold besides the effect for the rival to stand in for it (the
         rest of an arm needs the arm); empty: none.
+    optional : tuple of str
+        Parameters of an element the data may not see (the shoulder holding the upper arm):
+        the rival is fitted with them at their null too, the nested form with fewer
+        parameters, and the form the BIC prefers counts; empty: none.
     """
 
     name: str
@@ -214,6 +218,7 @@ class Rival:
     replaces: tuple[str, ...] = ()
     admissible: Callable[[Model, np.ndarray, dict], str] | None = None
     needs: tuple[str, ...] = ()
+    optional: tuple[str, ...] = ()
 
     def apply(self, model: Model) -> Model:
         """Return `model` with the rival added."""

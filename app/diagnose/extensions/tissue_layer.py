@@ -203,5 +203,6 @@ rivals = (
             "band, to tell them apart."
         ),
         needs=("arm_inertia",),
+        optional=("k_sh", "c_sh"),
     ),
 )
