@@ -466,6 +466,10 @@ def test_a_rival_at_its_null_is_the_base_and_away_from_it_changes_its_stage_only
         changed = not np.allclose(func(ext, FREQ_HZ, away), func(BASE, FREQ_HZ), rtol=1e-6)
         assert changed == (quantity in CHANGES[rival.stage]), quantity
     assert rival.describe(away)
+    # optional parameters are the rival's own, and its nested form (them at their null) still
+    # has a plausible size to fit
+    assert set(rival.optional) <= set(rival.PARAMETERS)
+    assert not set(rival.optional) & set(rival.plausible)
 
 
 def test_a_glove_scaled_alike_is_exactly_its_rival_a_hand_scaled_by_the_inverse():
