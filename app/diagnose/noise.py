@@ -276,7 +276,7 @@ def rounding(spectrum: Spectrum) -> tuple[np.ndarray, np.ndarray, str]:
             found.append(f"magnitudes to {digits} significant digit{'s' * (digits > 1)}")
             break
     step = _step(m)
-    if step:
+    if step and np.any(step / np.sqrt(12) / m > sd_m):  # not implied by the digits found
         sd_m = np.maximum(sd_m, step / np.sqrt(12) / m)
         found.append(f"magnitudes to steps of {step:g}")
     for part, x in (("real", v.real), ("imaginary", v.imag)):
