@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.calibrate import DEFAULT_BAND_HZ, calibrate, rms_relative_error
+from app.calibrate import DEFAULT_BAND_HZ, Objective, calibrate, local, prepare, rms_relative_error
 from app.calibrate import GLOVE_FREE as CAL_GLOVE_FREE
 from app.calibrate import HAND_FREE as CAL_HAND_FREE
 from app.measure.sanity import check as sanity_check
@@ -41,9 +41,9 @@ from . import extensions
 from .attribute import Attribution, attribute
 from .evidence import LABELS, MODEL_FUNCTIONS, Evidence, evaluate, gather, normalised_residuals
 from .locate import Mismatch, locate
-from .noise import NoiseLevel
+from .noise import FLOOR_MAGNITUDE, FLOOR_PHASE, NoiseLevel
 from .report import explain, to_json
-from .search import NAMED_INCLUSION, Search, search
+from .search import NAMED_INCLUSION, POLISH_STEPS, Search, search
 from .shapes import Shape, describe_shape, features
 
 __all__ = [
@@ -338,15 +338,54 @@ def _shapes(evidence: Evidence, predicted: dict, remaining) -> list[tuple[Mismat
     return [(m, shapes[m]) for m in remaining]
 
 
+def own_part_mismatches(
+    model: Model, evidence: Evidence, base_params: dict
+) -> tuple[Mismatch, ...]:
+    """Return the mismatches of each part's own measurement (the hand's apparent mass, the
+    glove's dynamic stiffness) with that part refitted to it alone over its whole range, from
+    the calibrated base (`base_params`): what a measurement holds that its own part cannot fit.
+
+    The calibrated base is fitted in the calibration band: outside it, where the hand's
+    grounding (k2, c2) is not identified in band, it misses its own measurement although the
+    part refitted over the whole range fits it (a band below 20 Hz of the model's own apparent
+    mass).
+    """
+    out: list[Mismatch] = []
+    for quantity, free in (("apparent_mass", HAND_FREE), ("dynamic_stiffness", GLOVE_FREE)):
+        if quantity not in evidence.spectra:
+            continue
+        level, keep = evidence.noise[quantity], evidence.keep[quantity]
+        alone = Evidence(
+            {quantity: evidence.spectra[quantity]}, {quantity: level}, {quantity: keep}
+        )
+        objective = Objective(
+            "noise",
+            noise={quantity: (level.magnitude, level.phase)},
+            floor=(FLOOR_MAGNITUDE, FLOOR_PHASE),
+        )
+        problem = prepare(
+            model, alone.spectra, free, dict(base_params), band_hz=None, objective=objective,
+            masks=alone.keep,
+        )  # fmt: skip
+        space = problem.space
+        start = np.clip([base_params[n] for n in space.names], space.lo, space.hi)
+        u, _ = local(problem, space.to_u(start), POLISH_STEPS)
+        values = dict(base_params, **problem.params(space.to_x(u)))
+        out += locate(alone, normalised_residuals(alone, evaluate(model, alone, values)))
+    return tuple(out)
+
+
 def _of_the_data(remaining, mismatches, limitations: list[str]) -> tuple[Mismatch, ...]:
     """Return the remaining bands that are features of the data, saying what the rest are.
 
     The base refitted to every quantity at once (and a set refitted with it) may bend one part
     to absorb another quantity's mismatch: the hand, to make up for a misread
-    transmissibility, then misses an apparent mass that the calibrated base fits. A remaining
-    band that overlaps no mismatch of the calibrated base is that refit's, not the data's, and
-    is not described as an unexplained feature of that quantity, unless no other band remains
-    (then the tension between the quantities is itself what is unexplained).
+    transmissibility, then misses an apparent mass that its own refit fits. A remaining band
+    that overlaps no band of `mismatches` (the calibrated base's in the transmissibility, and
+    in a part's own measurement those of that part refitted to it alone,
+    `own_part_mismatches`) is that refit's, not the data's, and is not described as an
+    unexplained feature of that quantity, unless no other band remains (then the tension
+    between the quantities is itself what is unexplained).
     """
     kept = tuple(m for m in remaining if any(m.overlaps_band(b) for b in mismatches))
     if not kept:
@@ -777,7 +816,9 @@ def diagnose(
             )
     improved_pred = evaluate(improved_model, evidence, improved_params)
     if remaining:
-        remaining = _of_the_data(remaining, mismatches, limitations)
+        own = own_part_mismatches(model, evidence, base_params)
+        reference = [m for m in mismatches if m.quantity == "transmissibility"] + list(own)
+        remaining = _of_the_data(remaining, reference, limitations)
     unread = {f.quantity for f in insane}  # a shape read off misread data says nothing
     unexplained = tuple(
         Remaining(m, Shape("other", _UNREAD.format(LABELS[m.quantity]), {}))

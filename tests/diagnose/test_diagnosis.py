@@ -305,6 +305,26 @@ def test_a_tissue_layer_beside_an_arm_faces_the_rest_of_the_arm():
         assert any("the rest of the arm" in n for n in result.limitations)
 
 
+def test_a_parts_own_measurement_refitted_over_its_range_holds_no_band_of_the_calibration():
+    # the model's own data: the base calibrated in 20-200 Hz misses the apparent mass below 20
+    # Hz (the hand's grounding is not identified in band); the hand refitted to the apparent
+    # mass alone over its whole range fits it, so that band is no feature of the data
+    from app.diagnose.diagnosis import _calibrate_base, own_part_mismatches
+    from app.diagnose.evidence import evaluate, gather, normalised_residuals
+    from app.diagnose.locate import locate
+
+    model = paper_model()
+    evidence = gather(noisy(spectra(model), 1, sigma=0.03, sigma_deg=1.5, with_std=False))
+    base = _calibrate_base(model, evidence, (20.0, 200.0), {})
+    calibrated = locate(evidence, normalised_residuals(evidence, evaluate(model, evidence, base)))
+    assert any(m.quantity == "apparent_mass" and m.f_high_hz < 20.0 for m in calibrated)
+    assert own_part_mismatches(model, evidence, base) == ()
+    # a part that cannot fit its own measurement keeps the band: an arm behind the palm
+    arm = gather(noisy(spectra(two_segment_arm(model)), 1, sigma=0.03, sigma_deg=1.5))
+    base = _calibrate_base(model, arm, (20.0, 200.0), {})
+    assert any(m.quantity == "apparent_mass" for m in own_part_mismatches(model, arm, base))
+
+
 @pytest.mark.slow
 def test_unexplained_features_are_the_datas_not_the_refits():
     # a transmissibility read with the other sign convention (phase leads); the apparent mass
