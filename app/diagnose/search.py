@@ -539,6 +539,14 @@ def _outside_plausible(
     return f"{name} = {v:.4g}{unit} is outside the plausible {lo:g}-{hi:g}{unit}"
 
 
+def _at_bound(problem: Problem, u: np.ndarray) -> tuple[str, ...]:
+    """Return the parameters of `problem` within `AT_BOUND` of a bound at `u` (fit space)."""
+    space = problem.space
+    width = space.hi_u - space.lo_u
+    near = (u - space.lo_u < AT_BOUND * width) | (space.hi_u - u < AT_BOUND * width)
+    return tuple(n for n, b in zip(space.names, near, strict=True) if b)
+
+
 def _pinned(module: ModuleType | extensions.Rival, f: _Fit, name: str) -> str:
     """Return why the fitted `name` of `module` (a mass, delay or shape parameter: a
     stiffness or damping may run to a bound, a rigid or undamped limit is physical) is pinned
@@ -655,10 +663,7 @@ class _Searcher:
             u = np.array([u[groups == g][np.argmin(cost[groups == g])] for g in np.unique(groups)])
         u, chi2 = min((local(problem, x, steps, radius) for x in u), key=lambda r: r[1])
         values = {n: float(v) for n, v in problem.params(space.to_x(u)).items()}
-        width = space.hi_u - space.lo_u
-        near = (u - space.lo_u < AT_BOUND * width) | (space.hi_u - u < AT_BOUND * width)
-        at_bound = tuple(n for n, b in zip(space.names, near, strict=True) if b)
-        return _Fit(values, chi2, problem.n_residuals, at_bound, problem, u)
+        return _Fit(values, chi2, problem.n_residuals, _at_bound(problem, u), problem, u)
 
     def _set_fit(self, effects, model, f: _Fit, free, fixed) -> SetFit:
         pred = evaluate(model, self.full, f.values)
@@ -862,6 +867,46 @@ class _Searcher:
     def without(self, s: SetFit, effect: str) -> SetFit:
         """Return the fit of set `s` without `effect` (fitted from `s` when not yet fitted)."""
         return self.fit_set(tuple(e for e in s.effects if e != effect), s, POLISH_STEPS)
+
+    def on_all(self, s: SetFit) -> SetFit:
+        """Return the chosen set `s` polished on every kept frequency, where the fits saw a
+        log-spaced subsample (`FIT_POINTS`), with its values, their intervals and what remains
+        of all the data; the search's scores stay those of the subsample.
+
+        A log-spaced subsample of a linear grid (0.25-0.5 Hz, a lab's FFT) holds few of the
+        points at high frequencies, where the grid holds most: a fit to it leaves a misfit
+        there within the parameters' errors that the full data show as a significant band
+        (the base model's own data came back `unexplained` at 2 seeds of 3 on a 0.5 Hz grid).
+        """
+        if all(np.array_equal(self.full_masks[q], self.full.keep[q]) for q in self.masks):
+            return s
+        # each quantity keeps the weight it had in the search (its noise scaled by the root
+        # of how many frequencies each fitted one stands for): spread over all its frequencies,
+        # not moved between the quantities, whose compromise the search weighed
+        scale = {
+            q: np.sqrt(self.full.keep[q].sum() / max(self.full_masks[q].sum(), 1))
+            for q in self.masks
+        }
+        objective = Objective(
+            "noise",
+            noise={
+                q: (n.magnitude * scale[q], n.phase * scale[q]) for q, n in self.full.noise.items()
+            },
+            floor=(FLOOR_MAGNITUDE, FLOOR_PHASE),
+        )
+        start = {n: v for n, v in s.values.items() if n in s.model.params}
+        problem = prepare(
+            s.model, self.full.spectra, s.free, start, band_hz=None, objective=objective,
+            masks=self.full.keep,
+        )  # fmt: skip
+        space = problem.space
+        u0 = space.to_u(np.clip([start[n] for n in space.names], space.lo, space.hi))
+        u, chi2 = local(problem, u0, POLISH_STEPS)
+        values = {n: float(v) for n, v in problem.params(space.to_x(u)).items()}
+        pred = evaluate(s.model, self.full, values)
+        fitted = _Fit(values, chi2, problem.n_residuals, _at_bound(problem, u), problem, u)
+        remaining = locate(self.full, normalised_residuals(self.full, pred))
+        return replace(s, values=values, remaining=remaining, fitted=fitted)
 
     def polish(self, s: SetFit) -> SetFit:
         f = self.fit(s.model, [s.values], s.free, self.masks, POLISH_STEPS)
@@ -1392,9 +1437,11 @@ def search(
     order, ev, explained = _rank(sr, current)
     report(0.93, "weighing the effects away from what stays unexplained")
     support = _support(sr, current, dispersion)
+    report(0.94, "polishing the chosen set on every frequency")
+    chosen = sr.on_all(current)
     return Search(
         null=null,
-        chosen=current,
+        chosen=chosen,
         fits=dict(sr.fits),
         order=order,
         evidence=ev,

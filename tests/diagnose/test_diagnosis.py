@@ -421,6 +421,21 @@ def test_noise_free_input_gives_finite_scores_and_the_floor_warning():
         assert np.all(level.magnitude >= FLOOR_MAGNITUDE)
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_lab_fft_grid_of_half_a_hertz_finds_nothing_in_the_base_models_data(seed):
+    # 991 + 991 + 1241 frequencies, linear: the fits see 100 log-spaced of each, few at the
+    # top of the band where the grid holds most; fitted on those alone, the chosen (null) set
+    # left a band there that the full data show (unexplained at both seeds before the chosen
+    # set was polished on every frequency)
+    f_am, f_tr = np.arange(5.0, 500.25, 0.5), np.arange(10.0, 1250.5, 1.0)
+    grids = {"apparent_mass": f_am, "dynamic_stiffness": f_am, "transmissibility": f_tr}
+    model = paper_model()
+    clean = {q: Spectrum(f, FUNCS[q](model, f), q) for q, f in grids.items()}
+    d = to_json(diagnose(noisy(clean, seed, sigma=0.03, sigma_deg=1.5, with_std=False)))
+    check_contract(d, QUANTITIES)
+    assert d["verdict"] == "no_mismatch", d["unexplained"]
+
+
 def test_a_table_rounded_to_two_digits_is_not_read_as_physics():
     # a curve copied from a table: magnitudes to 2 significant digits (steps up to 5 %),
     # phases to whole degrees; before the rounding bounded the noise this came back
