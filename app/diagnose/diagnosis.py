@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.calibrate import DEFAULT_BAND_HZ, Objective, calibrate, local, prepare, rms_relative_error
+from app.calibrate import DEFAULT_BAND_HZ, calibrate, rms_relative_error
 from app.calibrate import GLOVE_FREE as CAL_GLOVE_FREE
 from app.calibrate import HAND_FREE as CAL_HAND_FREE
 from app.measure.sanity import check as sanity_check
@@ -41,9 +41,9 @@ from . import extensions
 from .attribute import Attribution, attribute
 from .evidence import LABELS, MODEL_FUNCTIONS, Evidence, evaluate, gather, normalised_residuals
 from .locate import Mismatch, locate
-from .noise import FLOOR_MAGNITUDE, FLOOR_PHASE, NoiseLevel
+from .noise import NoiseLevel
 from .report import explain, to_json
-from .search import NAMED_INCLUSION, POLISH_STEPS, Search, search
+from .search import NAMED_INCLUSION, Search, polish_on, search
 from .shapes import Shape, describe_shape, features
 
 __all__ = [
@@ -58,6 +58,7 @@ __all__ = [
     "Remaining",
     "check_data",
     "diagnose",
+    "own_part_mismatches",
     "start_parameters",
     "rms_relative_error",  # the core's one definition (app.calibrate), re-exported
 ]
@@ -354,23 +355,12 @@ def own_part_mismatches(
     for quantity, free in (("apparent_mass", HAND_FREE), ("dynamic_stiffness", GLOVE_FREE)):
         if quantity not in evidence.spectra:
             continue
-        level, keep = evidence.noise[quantity], evidence.keep[quantity]
         alone = Evidence(
-            {quantity: evidence.spectra[quantity]}, {quantity: level}, {quantity: keep}
+            {quantity: evidence.spectra[quantity]},
+            {quantity: evidence.noise[quantity]},
+            {quantity: evidence.keep[quantity]},
         )
-        objective = Objective(
-            "noise",
-            noise={quantity: (level.magnitude, level.phase)},
-            floor=(FLOOR_MAGNITUDE, FLOOR_PHASE),
-        )
-        problem = prepare(
-            model, alone.spectra, free, dict(base_params), band_hz=None, objective=objective,
-            masks=alone.keep,
-        )  # fmt: skip
-        space = problem.space
-        start = np.clip([base_params[n] for n in space.names], space.lo, space.hi)
-        u, _ = local(problem, space.to_u(start), POLISH_STEPS)
-        values = dict(base_params, **problem.params(space.to_x(u)))
+        values = polish_on(model, alone, free, base_params).values
         out += locate(alone, normalised_residuals(alone, evaluate(model, alone, values)))
     return tuple(out)
 

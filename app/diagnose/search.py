@@ -133,6 +133,7 @@ __all__ = [
     "RivalFit",
     "Search",
     "SetFit",
+    "polish_on",
     "search",
     "signature",
 ]
@@ -547,6 +548,33 @@ def _at_bound(problem: Problem, u: np.ndarray) -> tuple[str, ...]:
     return tuple(n for n, b in zip(space.names, near, strict=True) if b)
 
 
+def polish_on(
+    model: Model, evidence: Evidence, free, start: dict, scale: dict | None = None
+) -> _Fit:
+    """Return one local solve (`POLISH_STEPS`) of the `free` parameters of `model` from `start`
+    on every kept frequency of `evidence`, with the noise objective (each quantity's noise
+    times ``scale[q]``, default 1)."""
+    scale = scale or {}
+    objective = Objective(
+        "noise",
+        noise={
+            q: (n.magnitude * scale.get(q, 1.0), n.phase * scale.get(q, 1.0))
+            for q, n in evidence.noise.items()
+        },
+        floor=(FLOOR_MAGNITUDE, FLOOR_PHASE),
+    )
+    start = {n: v for n, v in start.items() if n in model.params}
+    problem = prepare(
+        model, evidence.spectra, free, start, band_hz=None, objective=objective,
+        masks=evidence.keep,
+    )  # fmt: skip
+    space = problem.space
+    u0 = space.to_u(np.clip([start[n] for n in space.names], space.lo, space.hi))
+    u, chi2 = local(problem, u0, POLISH_STEPS)
+    values = {n: float(v) for n, v in problem.params(space.to_x(u)).items()}
+    return _Fit(values, chi2, problem.n_residuals, _at_bound(problem, u), problem, u)
+
+
 def _pinned(module: ModuleType | extensions.Rival, f: _Fit, name: str) -> str:
     """Return why the fitted `name` of `module` (a mass, delay or shape parameter: a
     stiffness or damping may run to a bound, a rigid or undamped limit is physical) is pinned
@@ -884,29 +912,13 @@ class _Searcher:
         # of how many frequencies each fitted one stands for): spread over all its frequencies,
         # not moved between the quantities, whose compromise the search weighed
         scale = {
-            q: np.sqrt(self.full.keep[q].sum() / max(self.full_masks[q].sum(), 1))
+            q: float(np.sqrt(self.full.keep[q].sum() / max(self.full_masks[q].sum(), 1)))
             for q in self.masks
         }
-        objective = Objective(
-            "noise",
-            noise={
-                q: (n.magnitude * scale[q], n.phase * scale[q]) for q, n in self.full.noise.items()
-            },
-            floor=(FLOOR_MAGNITUDE, FLOOR_PHASE),
-        )
-        start = {n: v for n, v in s.values.items() if n in s.model.params}
-        problem = prepare(
-            s.model, self.full.spectra, s.free, start, band_hz=None, objective=objective,
-            masks=self.full.keep,
-        )  # fmt: skip
-        space = problem.space
-        u0 = space.to_u(np.clip([start[n] for n in space.names], space.lo, space.hi))
-        u, chi2 = local(problem, u0, POLISH_STEPS)
-        values = {n: float(v) for n, v in problem.params(space.to_x(u)).items()}
-        pred = evaluate(s.model, self.full, values)
-        fitted = _Fit(values, chi2, problem.n_residuals, _at_bound(problem, u), problem, u)
+        fitted = polish_on(s.model, self.full, s.free, s.values, scale)
+        pred = evaluate(s.model, self.full, fitted.values)
         remaining = locate(self.full, normalised_residuals(self.full, pred))
-        return replace(s, values=values, remaining=remaining, fitted=fitted)
+        return replace(s, values=fitted.values, remaining=remaining, fitted=fitted)
 
     def polish(self, s: SetFit) -> SetFit:
         f = self.fit(s.model, [s.values], s.free, self.masks, POLISH_STEPS)
