@@ -807,7 +807,7 @@ def diagnose(
     improved_pred = evaluate(improved_model, evidence, improved_params)
     if remaining:
         own = own_part_mismatches(model, evidence, base_params)
-        reference = [m for m in mismatches if m.quantity == "transmissibility"] + list(own)
+        reference = [*(m for m in mismatches if m.quantity == "transmissibility"), *own]
         remaining = _of_the_data(remaining, reference, limitations)
     unread = {f.quantity for f in insane}  # a shape read off misread data says nothing
     unexplained = tuple(

@@ -317,11 +317,17 @@ def dispersions(chi2_by_quantity: dict, n_by_quantity: dict, inflation: dict, k:
     }
 
 
+def _compared(c_large: dict, k_large: int, small: SetFit) -> dict:
+    """Return the dispersions of a comparison of `small` with a model of `k_large` free
+    parameters and dispersions `c_large`: those, raised to `small`'s where that has more."""
+    if k_large < small.k:
+        return {q: max(v, small.dispersion[q]) for q, v in c_large.items()}
+    return c_large
+
+
 def bic_difference(small: SetFit, large: SetFit) -> float:
     """Return ``BIC(large) - BIC(small)`` with the larger model's dispersions."""
-    c = large.dispersion
-    if large.k < small.k:
-        c = {q: max(v, small.dispersion[q]) for q, v in c.items()}
+    c = _compared(large.dispersion, large.k, small)
     return large.scaled_chi2(c) - small.scaled_chi2(c) + (large.k - small.k) * np.log(large.n)
 
 
@@ -1640,11 +1646,9 @@ def _rival_fit(
     # the dispersions of the model with more parameters, as in `bic_difference` (the rival in
     # the place of `large`): a rival that fits exactly where `s` leaves a smooth misfit is not
     # judged by the dispersions of that misfit
-    c = dispersions(
-        chi2, sr.n_by_quantity, correlation_inflation(r, sr.masks), len(free), f.n_points
-    )
-    if len(free) < s.k:
-        c = {q: max(v, s.dispersion[q]) for q, v in c.items()}
+    inflation = correlation_inflation(r, sr.masks)
+    own = dispersions(chi2, sr.n_by_quantity, inflation, len(free), f.n_points)
+    c = _compared(own, len(free), s)
     ln_n = np.log(s.n)
     score = sum(v / c[q] for q, v in chi2.items())
     return RivalFit(
