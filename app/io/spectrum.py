@@ -84,7 +84,7 @@ _VALUE_UNITS = {
     "transmissibility": {"1": 1.0, "-": 1.0, "ratio": 1.0},
 }
 _NO_UNIT = {"", "1", "-"}
-_EXPECTED = "frequency_hz and real,imag or magnitude,phase_deg"
+_EXPECTED = "frequency_hz and real,imag or magnitude,phase_deg (or magnitude alone)"
 
 
 def _check_quantity(quantity: str) -> None:
@@ -237,6 +237,7 @@ def _interpret(spectrum: Spectrum, declared: dict, source_quantity, convention, 
         coherence=spectrum.coherence,
         name=label,
         meta=meta,
+        phase_known=spectrum.phase_known,
     )
 
 
@@ -317,6 +318,8 @@ def _csv_layout(hl, names, units, raw_names, quantity, label, default_unit=""):
             j + 1,
         )
     pair = ("real", "imag") if cartesian or not polar else ("magnitude", "phase")
+    if polar == {"magnitude"}:
+        pair = ("magnitude",)  # a magnitude-only spectrum (an ISO 10819 transmissibility)
     for key in pair:
         if key not in columns:
             raise SpectrumFormatError(
@@ -494,7 +497,7 @@ def _from_csv(text: str, quantity: str, label: str) -> tuple[Spectrum, dict]:
         values = get["real"] + 1j * get["imag"]
     else:
         _check_nonnegative(get["magnitude"], locate["magnitude"], label, "magnitude")
-        values = get["magnitude"] * np.exp(1j * get["phase"])
+        values = get["magnitude"] * np.exp(1j * get.get("phase", 0.0))
     spectrum = _finish(
         get["frequency"],
         values,
@@ -516,6 +519,7 @@ def _from_csv(text: str, quantity: str, label: str) -> tuple[Spectrum, dict]:
             "default_unit": default_unit,
             "head": [list(row) for row in table.head],
         },
+        phase_known=pair != ("magnitude",),
     )
     return spectrum, declared
 
@@ -531,8 +535,11 @@ def _check_nonnegative(values, where, label, what, upper=None) -> None:
         )
 
 
-def _finish(freq, values, std, coherence, quantity, label, locate, end_line, meta) -> Spectrum:
-    """Check frequencies, counts and ranges, sort, and build the spectrum."""
+def _finish(
+    freq, values, std, coherence, quantity, label, locate, end_line, meta, phase_known=True
+) -> Spectrum:
+    """Check frequencies, counts and ranges, sort, and build the spectrum (magnitude-only
+    without `phase_known`)."""
     lines, fcol = locate["frequency"]
     bad = np.flatnonzero(freq <= 0)
     if bad.size:
@@ -578,6 +585,7 @@ def _finish(freq, values, std, coherence, quantity, label, locate, end_line, met
         coherence=None if coherence is None else coherence[order],
         name=label,
         meta={**meta, "warnings": warnings},
+        phase_known=phase_known,
     )
 
 
@@ -685,6 +693,7 @@ JSON_FIELDS = (
     "phase_deg",
     "std",
     "coherence",
+    "phase_known",
 )
 #: Units of the JSON fields that are not in the quantity's unit.
 _JSON_UNITS = {"frequency_hz": "Hz", "phase_deg": "deg", "coherence": "1"}
@@ -697,21 +706,25 @@ def spectrum_to_json(spectrum: Spectrum) -> dict:
 
     Keys ``quantity``, ``unit``, ``name`` (null when unnamed), ``frequency_hz`` [Hz], ``real``,
     ``imag``, ``magnitude``, ``phase_deg`` [deg] (the same complex values twice, for plotting
-    without arithmetic), ``std`` and ``coherence`` (null when absent); arrays as lists of floats.
+    without arithmetic), ``std`` and ``coherence`` (null when absent), ``phase_known`` (false
+    for a magnitude-only spectrum, whose ``real``, ``imag`` and ``phase_deg`` are null); arrays
+    as lists of floats.
     `spectrum_from_json` reads it back.
     """
     v = spectrum.values
+    known = spectrum.phase_known  # a magnitude-only spectrum has no real, imag or phase
     return {
         "quantity": spectrum.quantity,
         "unit": spectrum.unit,
         "name": spectrum.name or None,
         "frequency_hz": spectrum.freq_hz.tolist(),
-        "real": v.real.tolist(),
-        "imag": v.imag.tolist(),
+        "real": v.real.tolist() if known else None,
+        "imag": v.imag.tolist() if known else None,
         "magnitude": np.abs(v).tolist(),
-        "phase_deg": np.angle(v, deg=True).tolist(),
+        "phase_deg": np.angle(v, deg=True).tolist() if known else None,
         "std": None if spectrum.std is None else spectrum.std.tolist(),
         "coherence": None if spectrum.coherence is None else spectrum.coherence.tolist(),
+        "phase_known": known,
     }
 
 
@@ -733,7 +746,14 @@ def _json_array(obj: dict, key: str, label: str) -> np.ndarray | None:
 
 
 def _json_values(arrays: dict, label: str) -> np.ndarray:
-    """Return the complex values from real/imag and/or magnitude/phase_deg."""
+    """Return the complex values from real/imag and/or magnitude/phase_deg, or the magnitudes
+    (a magnitude-only spectrum: `magnitude` alone)."""
+    if set(arrays) & {"real", "imag", "magnitude", "phase_deg"} == {"magnitude"}:
+        magnitude = arrays["magnitude"]
+        _check_nonnegative(
+            magnitude, (np.arange(1, magnitude.size + 1), "magnitude"), label, "magnitude"
+        )
+        return magnitude.astype(complex)
     pairs = {"cartesian": ("real", "imag"), "polar": ("magnitude", "phase_deg")}
     given = {}
     for kind, (a, b) in pairs.items():
@@ -746,7 +766,8 @@ def _json_values(arrays: dict, label: str) -> np.ndarray:
             given[kind] = (arrays[a], arrays[b])
     if not given:
         raise SpectrumFormatError(
-            "missing field 'real': expected real and imag, or magnitude and phase_deg",
+            "missing field 'real': expected real and imag, or magnitude and phase_deg (or "
+            "magnitude alone)",
             label,
             column="real",
         )
@@ -844,6 +865,13 @@ def spectrum_from_json(obj, quantity: str | None = None, name: str | None = None
                 column=key,
             )
     values = _json_values(arrays, label)
+    phase_known = set(arrays) & {"real", "imag", "magnitude", "phase_deg"} != {"magnitude"}
+    flag = obj.get("phase_known", True)
+    if not isinstance(flag, bool):
+        raise SpectrumFormatError(
+            f"phase_known {flag!r}: expected true or false", label, column="phase_known"
+        )
+    phase_known = phase_known and flag
     index = np.arange(1, n + 1)
     locate = {
         "frequency": (index, "frequency_hz"),
@@ -866,6 +894,7 @@ def spectrum_from_json(obj, quantity: str | None = None, name: str | None = None
                 {"header": k, "reads_as": k, "unit": _JSON_UNITS.get(k, unit)} for k in arrays
             ],
         },
+        phase_known=phase_known,
     )
 
 
@@ -873,6 +902,8 @@ def spectrum_to_csv(spectrum: Spectrum) -> str:
     """Return the canonical CSV text of a spectrum (see `write_spectrum_csv`)."""
     columns = [spectrum.freq_hz, spectrum.values.real, spectrum.values.imag]
     header = ["frequency_hz", "real", "imag"]
+    if not spectrum.phase_known:
+        columns, header = [spectrum.freq_hz, spectrum.magnitude], ["frequency_hz", "magnitude"]
     for key in ("std", "coherence"):
         arr = getattr(spectrum, key)
         if arr is not None:
@@ -894,7 +925,8 @@ def spectrum_to_csv(spectrum: Spectrum) -> str:
 
 
 def write_spectrum_csv(spectrum: Spectrum, target) -> None:
-    """Write a spectrum as canonical CSV: ``frequency_hz,real,imag[,std][,coherence]``.
+    """Write a spectrum as canonical CSV: ``frequency_hz,real,imag[,std][,coherence]``
+    (``frequency_hz,magnitude[,...]`` for a magnitude-only spectrum).
 
     A first comment line records quantity, unit and time convention (always e^(+i omega t));
     then ``# note:`` lines say what was converted on reading and ``# key: value`` lines give the

@@ -43,22 +43,23 @@ class GroupSummary:
         Median modulus and median unwrapped phase; ``std`` is the subjects' spread.
     magnitude_q1, magnitude_q3 : ndarray
         First and third quartiles of the modulus [unit].
-    phase_q1_deg, phase_q3_deg : ndarray
-        First and third quartiles of the unwrapped phase [deg].
+    phase_q1_deg, phase_q3_deg : ndarray or None
+        First and third quartiles of the unwrapped phase [deg]; None when a member is
+        magnitude-only (then so is the median).
     members : tuple of str
         Names of the spectra summarised.
-    phase_median_deg : ndarray
+    phase_median_deg : ndarray or None
         Median of the unwrapped phase [deg], on the quartiles' branch (the median spectrum's
-        phase is the same angle, wrapped to -180..180 deg).
+        phase is the same angle, wrapped to -180..180 deg); None as the quartiles.
     """
 
     spectrum: Spectrum
     magnitude_q1: np.ndarray
     magnitude_q3: np.ndarray
-    phase_q1_deg: np.ndarray
-    phase_q3_deg: np.ndarray
+    phase_q1_deg: np.ndarray | None
+    phase_q3_deg: np.ndarray | None
     members: tuple[str, ...]
-    phase_median_deg: np.ndarray
+    phase_median_deg: np.ndarray | None
 
     @property
     def n(self) -> int:
@@ -95,6 +96,12 @@ def median_spectrum(spectra: Sequence[Spectrum], name: str = "median") -> GroupS
     s_phase = (p_q3 - p_q1) / _IQR_PER_SIGMA
     std = np.hypot(s_mag, m_med * s_phase)
     members = tuple(s.name or f"#{i + 1}" for i, s in enumerate(spectra))
+    if not all(s.phase_known for s in spectra):  # moduli alone: no phase to summarise
+        median = Spectrum(
+            grid, m_med, spectra[0].quantity, std=s_mag, name=name,
+            meta={"group": members, "warnings": []}, phase_known=False,
+        )  # fmt: skip
+        return GroupSummary(median, m_q1, m_q3, None, None, members, None)
     median = Spectrum(
         grid,
         m_med * np.exp(1j * p_med),

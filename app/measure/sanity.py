@@ -283,15 +283,16 @@ def check(
     Returns
     -------
     tuple of SanityFinding
-        One finding per check that applies (passivity; coherence when the spectrum has it).
+        One finding per check that applies (passivity, when the spectrum has a phase;
+        coherence when it has one).
         A finding with ``passed`` False should be shown as a warning; ``likely_cause`` is set
         when most points fail.
     """
     if quantity != spectrum.quantity:
         raise ValueError(f"spectrum holds {spectrum.quantity}, not {quantity}")
     findings = []
-    if quantity in ("apparent_mass", "dynamic_stiffness"):
-        findings.append(_passivity(spectrum))
+    if quantity in ("apparent_mass", "dynamic_stiffness") and spectrum.phase_known:
+        findings.append(_passivity(spectrum))  # (a magnitude-only spectrum has no phase to check)
     if spectrum.coherence is not None:
         findings.append(_coherence(spectrum, coherence_threshold))
     return tuple(findings)

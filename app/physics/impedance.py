@@ -52,8 +52,9 @@ def interpolate(spectrum: Spectrum, freq_hz) -> Spectrum:
     std = None if spectrum.std is None else np.interp(xq, x, spectrum.std)
     coh = None if spectrum.coherence is None else np.interp(xq, x, spectrum.coherence)
     return Spectrum(
-        f, values, spectrum.quantity, spectrum.unit, std, coh, spectrum.name, dict(spectrum.meta)
-    )
+        f, values, spectrum.quantity, spectrum.unit, std, coh, spectrum.name, dict(spectrum.meta),
+        spectrum.phase_known,
+    )  # fmt: skip
 
 
 def common_grid(*spectra: Spectrum) -> np.ndarray:
@@ -92,6 +93,12 @@ def impedance_transmissibility(
         raise ValueError(f"expected a dynamic_stiffness spectrum, got {dynamic_stiffness.quantity}")
     if not np.isfinite(added_mass_kg) or added_mass_kg < 0:
         raise ValueError(f"added_mass_kg = {added_mass_kg!r} must be a finite mass >= 0")
+    for s in (apparent_mass, dynamic_stiffness):
+        if not s.phase_known:
+            raise ValueError(
+                f"{s.name or s.quantity} is magnitude only: the mechanical-impedance "
+                "transmissibility combines complex values and needs its phase"
+            )
     f = common_grid(apparent_mass, dynamic_stiffness) if freq_hz is None else freq_hz
     m = interpolate(apparent_mass, f)
     k = interpolate(dynamic_stiffness, m.freq_hz)

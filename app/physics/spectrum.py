@@ -37,6 +37,11 @@ class Spectrum:
         Ordinary coherence (0 to 1), when known.
     name : str
         Free label (file name, subject, model).
+    phase_known : bool
+        False for a magnitude-only spectrum (an ISO 10819 transmissibility from ratios of
+        r.m.s. accelerations, a modulus read off a published curve): `values` hold the
+        magnitudes (stored real and non-negative) and every comparison with a model is of
+        moduli alone (`parts`).
     """
 
     freq_hz: np.ndarray
@@ -47,6 +52,7 @@ class Spectrum:
     coherence: np.ndarray | None = None
     name: str = ""
     meta: dict = field(default_factory=dict, compare=False)
+    phase_known: bool = True
 
     def __post_init__(self) -> None:
         if self.quantity not in UNITS:
@@ -71,6 +77,8 @@ class Spectrum:
         if not np.all(np.isfinite(v)):
             bad = int(np.flatnonzero(~np.isfinite(v))[0])
             raise ValueError(f"values[{bad}] = {complex(v[bad])!r} is not finite")
+        if not self.phase_known:
+            v = np.abs(v).astype(complex)
         object.__setattr__(self, "freq_hz", f)
         object.__setattr__(self, "values", v)
         object.__setattr__(self, "unit", self.unit or UNITS[self.quantity])
@@ -95,9 +103,21 @@ class Spectrum:
         return np.abs(self.values)
 
     @property
+    def parts(self) -> tuple[str, ...]:
+        """The parts of each value that were measured: ``("magnitude", "phase")``, or
+        ``("magnitude",)`` for a magnitude-only spectrum."""
+        return ("magnitude", "phase") if self.phase_known else ("magnitude",)
+
+    @property
     def phase_deg(self) -> np.ndarray:
-        """Phase of the values [deg], in (-180, 180]."""
+        """Phase of the values [deg], in (-180, 180] (zeros when the phase was not measured:
+        `phase_known`)."""
         return np.angle(self.values, deg=True)
+
+    def as_measured(self, values):
+        """Return model `values` (any shape ending in this spectrum's frequencies) as this
+        spectrum measured them: their moduli when its phase was not measured, else as given."""
+        return values if self.phase_known else np.abs(values).astype(complex)
 
     def __len__(self) -> int:
         return self.freq_hz.size

@@ -180,7 +180,8 @@ def data_sha256(spectrum: Spectrum) -> str:
     little-endian float64 / complex128 bytes, in SI units under e^(+i omega t): two uploads get
     the same hash exactly when GloveLab stores the same numbers, whatever the file's format,
     name, comments or line endings. The same file read with another convention or source
-    quantity is other data.
+    quantity is other data; so are magnitudes without a phase and the same numbers as complex
+    values of zero phase.
     """
     digest = hashlib.sha256(f"{spectrum.quantity}\0{spectrum.unit}\0".encode())
     arrays = (
@@ -193,6 +194,8 @@ def data_sha256(spectrum: Spectrum) -> str:
         if values is not None:
             digest.update(f"{name}:{np.size(values)}\0".encode())
             digest.update(np.ascontiguousarray(values, dtype=dtype).tobytes())
+    if not spectrum.phase_known:  # (hashes of complex data are unchanged by the flag)
+        digest.update(b"magnitude only\0")
     return digest.hexdigest()
 
 
@@ -201,6 +204,8 @@ def _pack(spectrum: Spectrum) -> bytes:
     for name in ("std", "coherence"):
         if getattr(spectrum, name) is not None:
             arrays[name] = getattr(spectrum, name)
+    if not spectrum.phase_known:
+        arrays["phase_known"] = np.array(False)
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     return buf.getvalue()
@@ -233,6 +238,7 @@ def _unpack(blob: bytes, row) -> Spectrum:
             z["coherence"] if "coherence" in z.files else None,
             row.name,
             meta=meta,
+            phase_known=bool(z["phase_known"]) if "phase_known" in z.files else True,
         )
 
 

@@ -39,7 +39,7 @@ MALFORMED = [
     ("repeated-column", b"freq,real,imag,Frequency (Hz)\n", 1, 4, "repeats column 1"),
     ("no-frequency", b"real,imag\n0.1,0.2\n", 1, 3, "missing column frequency_hz"),
     ("no-imag", b"frequency_hz,real\n10,0.1\n", 1, 3, "missing column imag"),
-    ("no-phase", b"f,mag\n10,0.1\n", 1, 3, "missing column phase_deg"),
+    ("no-magnitude", b"f,phase\n10,0.1\n", 1, 3, "missing column magnitude"),
     ("both-forms", b"f,real,imag,mag\n10,1,1,1\n", 1, 4, "both real/imag and magnitude"),
     ("bad-frequency-unit", b"Frequency (MHz),real,imag\n", 1, 1, "unit 'MHz'"),
     ("hz-column-other-unit", b"frequency_hz (kHz),real,imag\n", 1, 1, "names Hz"),
@@ -128,7 +128,8 @@ def test_json_round_trip_and_refusals():
     s = _reference()
     obj = json.loads(json.dumps(spectrum_to_json(s)))
     assert set(obj) == {"quantity", "unit", "name", "frequency_hz", "real", "imag", "magnitude",
-                        "phase_deg", "std", "coherence"}  # fmt: skip
+                        "phase_deg", "std", "coherence", "phase_known"}  # fmt: skip
+    assert obj["phase_known"] is True
     np.testing.assert_allclose(obj["magnitude"], np.abs(s.values), rtol=1e-15)
     back = spectrum_from_json(obj, "apparent_mass")  # real/imag and magnitude/phase agree
     np.testing.assert_array_equal(back.values, s.values)

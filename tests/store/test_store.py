@@ -199,3 +199,15 @@ def test_conditions_and_notes_are_stored_with_the_dataset(store):
     assert got.spectrum.meta["conditions"] == s.meta["conditions"]
     np.testing.assert_array_equal(got.spectrum.values, s.values)
     assert store.original(rec.id)[1] == text.encode()  # the impedance as uploaded
+
+
+def test_a_magnitude_only_spectrum_keeps_its_flag(store):
+    f = np.array([10.0, 20.0, 40.0, 80.0, 160.0])
+    s = Spectrum(f, [1.0, 1.1, 1.3, 0.9, 0.6], "transmissibility", name="iso", phase_known=False)
+    record = store.add_dataset(s, original=b"f,mag\n", name="iso")
+    back = store.get_dataset(record.id).spectrum
+    assert not back.phase_known
+    np.testing.assert_array_equal(back.magnitude, s.magnitude)
+    assert store.get_dataset(
+        store.add_dataset(spectrum(), original=b"x", name="c").id
+    ).spectrum.phase_known
