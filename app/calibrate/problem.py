@@ -107,6 +107,9 @@ class Block:
         Relative weight (multiplies the squared residuals).
     index : ndarray of int
         Positions of the fitted points on the spectrum's full grid.
+    phase_known : bool
+        False for a magnitude-only spectrum: the model's moduli are compared with it, and
+        each point is one observation, not two (`Spectrum.phase_known`).
     """
 
     quantity: str
@@ -115,6 +118,16 @@ class Block:
     scale: object
     weight: float
     index: np.ndarray
+    phase_known: bool = True
+
+    @property
+    def n_observations(self) -> int:
+        """Real observations in the block: two per point, one without the phase."""
+        return (2 if self.phase_known else 1) * self.freq_hz.size
+
+    def as_measured(self, values):
+        """Return model `values` as the block measures them (moduli without the phase)."""
+        return values if self.phase_known else np.abs(values).astype(complex)
 
 
 @dataclass(frozen=True)
@@ -150,8 +163,15 @@ class Problem:
 
     @property
     def n_residuals(self) -> int:
-        """Number of real residual components."""
+        """Number of real residual components (two per point: a magnitude-only block's phase
+        components are zero)."""
         return sum(2 * b.freq_hz.size for b in self.blocks)
+
+    @property
+    def n_observations(self) -> int:
+        """Number of real observations (`n_residuals` less the phases not measured): what a
+        residual variance or an information criterion counts."""
+        return sum(b.n_observations for b in self.blocks)
 
     @property
     def n_points(self) -> int:
@@ -200,7 +220,10 @@ class Problem:
         parts = [
             np.sqrt(b.weight)
             * self.objective.residuals(
-                b.quantity, PREDICTORS[b.quantity](self.model, b.freq_hz, p), b.measured, b.scale
+                b.quantity,
+                b.as_measured(PREDICTORS[b.quantity](self.model, b.freq_hz, p)),
+                b.measured,
+                b.scale,
             )
             for b in self.blocks
         ]
@@ -429,7 +452,9 @@ def _blocks(data, bands, weights, masks, objective: Objective) -> tuple[Block, .
         if index.size == 0:
             continue  # a fold that holds none of this quantity
         scale = objective.scale(q, s, index)
-        blocks.append(Block(q, s.freq_hz[index], s.values[index], scale, float(w), index))
+        blocks.append(
+            Block(q, s.freq_hz[index], s.values[index], scale, float(w), index, s.phase_known)
+        )
     return tuple(blocks)
 
 

@@ -262,7 +262,7 @@ def summarise(
     report = progress or (lambda fraction, stage: None)
     report(0.85, "uncertainty")
     space, model, free = problem.space, problem.model, problem.space.names
-    n_res, k = problem.n_residuals, len(free)
+    n_res, k = problem.n_observations, len(free)
     standardised = problem.objective.standardised(problem.data)
     dof = n_res - k
     s2 = 1.0 if standardised else (found.cost / dof if dof > 0 else 0.0)
@@ -279,6 +279,7 @@ def summarise(
     for q, s in problem.data.items():
         pred = PREDICTORS[q](model, s.freq_hz, values)
         fitted[q] = Spectrum(s.freq_hz, pred, q, name=f"{model.name} fit")
+        pred = s.as_measured(pred)  # a magnitude-only spectrum is compared in modulus
         with np.errstate(divide="ignore", invalid="ignore"):
             rel = np.nan_to_num((pred - s.values) / s.values)
         residual_spectra[q] = Spectrum(
