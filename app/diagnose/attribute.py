@@ -63,7 +63,8 @@ def log_noise(evidence: Evidence, q: str, f: np.ndarray) -> np.ndarray:
     interpolated onto `f` [Hz] in log frequency."""
     s, n = evidence.spectra[q], evidence.noise[q]
     x = np.log(s.freq_hz)
-    return np.interp(np.log(f), x, n.magnitude**2 + n.phase**2)
+    phase = n.phase**2 if s.phase_known else 0.0  # a modulus alone carries no phase noise
+    return np.interp(np.log(f), x, n.magnitude**2 + phase)
 
 
 def attribute(
@@ -85,9 +86,13 @@ def attribute(
     if "transmissibility" not in evidence.spectra:
         return None
     tr = evidence.spectra["transmissibility"]
-    others = [
-        evidence.spectra[q] for q in ("apparent_mass", "dynamic_stiffness") if q in evidence.spectra
+    # a measured part stands in for the model's only with its phase (TR = K / (K - w^2 M))
+    parts = [
+        q
+        for q in ("apparent_mass", "dynamic_stiffness")
+        if q in evidence.spectra and evidence.spectra[q].phase_known
     ]
+    others = [evidence.spectra[q] for q in parts]
     try:
         f = common_grid(tr, *others)
     except ValueError:
@@ -98,23 +103,22 @@ def attribute(
     m_meas = k_meas = None
     variance = log_noise(evidence, "transmissibility", f)
     predictions = {"model": MODEL_FUNCTIONS["transmissibility"](model, f, params)}
-    if "apparent_mass" in evidence.spectra:
+    if "apparent_mass" in parts:
         m_meas = interpolate(evidence.spectra["apparent_mass"], f).values
         predictions["measured_hand"] = k_mod / (k_mod - w2 * m_meas)
-    if "dynamic_stiffness" in evidence.spectra:
+    if "dynamic_stiffness" in parts:
         k_meas = interpolate(evidence.spectra["dynamic_stiffness"], f).values
         predictions["measured_glove"] = k_meas / (k_meas - w2 * m_mod)
     if m_meas is not None and k_meas is not None:
         predictions["impedance"] = k_meas / (k_meas - w2 * m_meas)
     # one variance for all (that of the most measured prediction), so the scores compare
     last = list(predictions.values())[-1]
-    for q in ("apparent_mass", "dynamic_stiffness"):
-        if q in evidence.spectra:
-            variance = variance + np.abs(1 - last) ** 2 * log_noise(evidence, q, f)
+    for q in parts:
+        variance = variance + np.abs(1 - last) ** 2 * log_noise(evidence, q, f)
     tr_meas = interpolate(tr, f).values
     excess = {}
     for key, pred in predictions.items():
-        r2 = np.abs(np.log(pred / tr_meas)) ** 2 / variance
+        r2 = np.abs(np.log(tr.as_measured(pred) / tr_meas)) ** 2 / variance
         excess[key] = float(np.mean(r2)) - 1
     e = excess["model"]
     if not mismatched or len(predictions) == 1:

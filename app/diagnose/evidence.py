@@ -84,6 +84,11 @@ def gather(data: Mapping[str, Spectrum]) -> Evidence:
         level = noise_level(s)
         flagged = outliers(s, level)
         noise[q], keep[q] = level, ~flagged
+        if not s.phase_known:
+            warnings.append(
+                f"{label}: magnitude only (no phase was supplied): the model is compared with "
+                "it in modulus alone, and what changes only a phase (a delay) cannot show in it"
+            )
         if level.warning(label):
             warnings.append(level.warning(label))
         if flagged.any():
@@ -105,13 +110,16 @@ def normalised_residuals(evidence: Evidence, predicted: Mapping[str, np.ndarray]
 
     The real part is the relative magnitude error, the imaginary part the phase error, each in
     units of its noise standard deviation (so both are standard normal where the model is
-    right); zero at outlying points.
+    right); zero at outlying points, and the phase error zero where the phase was not measured
+    (the model's moduli compared: `Spectrum.as_measured`).
     """
     out = {}
     for q, values in predicted.items():
         spectrum, noise = evidence.spectra[q], evidence.noise[q]
         # the calibration's log residual (`app.calibrate.log_residuals`), so that fits and
         # tests agree; the noise levels are already floored (`app.diagnose.noise`)
-        out[q] = log_residuals(values, spectrum.values, noise.magnitude, noise.phase)
+        out[q] = log_residuals(
+            spectrum.as_measured(values), spectrum.values, noise.magnitude, noise.phase
+        )
         out[q] = out[q] * evidence.keep[q]
     return out

@@ -2,7 +2,10 @@
 
 Residuals are taken in the log domain, ``log(model / measured) = d ln|.| + i d phase``: the real
 part is the relative magnitude error, the imaginary part the phase error [rad]. Each part is
-normalised by its own noise level, per frequency.
+normalised by its own noise level, per frequency. A magnitude-only spectrum (``phase_known``
+false) has a magnitude level only: its ``std`` is the modulus's (``std / |measured|``, not shared
+over two parts), its phase level is the floor's and says nothing (no phase residual is formed),
+and neither the floor warning nor the rounding bound looks at a phase it does not have.
 
 Sources, in order of preference:
 
@@ -279,6 +282,8 @@ def rounding(spectrum: Spectrum) -> tuple[np.ndarray, np.ndarray, str]:
     if step and np.any(step / np.sqrt(12) / m > sd_m):  # not implied by the digits found
         sd_m = np.maximum(sd_m, step / np.sqrt(12) / m)
         found.append(f"magnitudes to steps of {step:g}")
+    if not spectrum.phase_known:  # moduli alone: no other representation was rounded
+        return sd_m, sd_p, ", ".join(found)
     for part, x in (("real", v.real), ("imaginary", v.imag)):
         step = _step(x)
         if step:
@@ -300,14 +305,17 @@ def _floored(
     spectrum: Spectrum | None = None,
 ) -> NoiseLevel:
     """Return the level bounded from below by the floor and by the rounding of `spectrum`'s
-    values (when given)."""
-    low = (magnitude < FLOOR_MAGNITUDE) | (phase < FLOOR_PHASE)
+    values (when given); a magnitude-only spectrum's phase level is the floor's, and says
+    nothing about the data."""
+    low = magnitude < FLOOR_MAGNITUDE
+    if spectrum is None or spectrum.phase_known:
+        low |= phase < FLOOR_PHASE
     magnitude = np.maximum(magnitude, FLOOR_MAGNITUDE)
     phase = np.maximum(phase, FLOOR_PHASE)
     text = ""
     if spectrum is not None:
         sd_m, sd_p, found = rounding(spectrum)
-        governs = (sd_m > magnitude) | (sd_p > phase)
+        governs = (sd_m > magnitude) | ((sd_p > phase) & spectrum.phase_known)
         if np.mean(governs) > _ROUNDING_WARN_SHARE:
             text = f"values rounded ({found}): the rounding sets the noise at " + (
                 f"{100 * np.mean(governs):.0f} % of its frequencies"
@@ -337,7 +345,9 @@ def _checked(spectrum: Spectrum, rel: np.ndarray, source: str) -> NoiseLevel:
 def noise_level(spectrum: Spectrum) -> NoiseLevel:
     """Return the relative noise of `spectrum` per frequency (see the module for the rules)."""
     if spectrum.std is not None:
-        rel = spectrum.std / np.maximum(spectrum.magnitude, np.finfo(float).tiny) / np.sqrt(2)
+        # a complex value's std shares out over its two parts; a modulus's is its own
+        parts = np.sqrt(2) if spectrum.phase_known else 1.0
+        rel = spectrum.std / np.maximum(spectrum.magnitude, np.finfo(float).tiny) / parts
         return _checked(spectrum, rel, "std")
     _check_points(spectrum)
     x = np.log(spectrum.freq_hz)

@@ -578,7 +578,7 @@ def polish_on(
     u0 = space.to_u(np.clip([start[n] for n in space.names], space.lo, space.hi))
     u, chi2 = local(problem, u0, POLISH_STEPS)
     values = {n: float(v) for n, v in problem.params(space.to_x(u)).items()}
-    return _Fit(values, chi2, problem.n_residuals, _at_bound(problem, u), problem, u)
+    return _Fit(values, chi2, problem.n_observations, _at_bound(problem, u), problem, u)
 
 
 def _pinned(module: ModuleType | extensions.Rival, f: _Fit, name: str) -> str:
@@ -620,8 +620,11 @@ class _Searcher:
         )
         base = normalised_residuals(self.evidence, evaluate(model, self.evidence, base_values))
         self.base_chi2 = _chi2_by_quantity(base, self.masks)
-        #: Fitted real residuals per quantity (two parts per kept frequency).
-        self.n_by_quantity = {q: 2 * int(m.sum()) for q, m in self.masks.items()}
+        #: Fitted real residuals per quantity (two parts per kept frequency, one where the
+        #: phase was not measured).
+        self.n_by_quantity = {
+            q: len(evidence.spectra[q].parts) * int(m.sum()) for q, m in self.masks.items()
+        }
         self.fits: dict[tuple[str, ...], SetFit] = {}
         self.identifiable: dict[str, tuple[str, ...]] = {}
         #: Held-out chi-square by fit (effects, free parameters, chi-square): a set refitted
@@ -697,7 +700,7 @@ class _Searcher:
             u = np.array([u[groups == g][np.argmin(cost[groups == g])] for g in np.unique(groups)])
         u, chi2 = min((local(problem, x, steps, radius) for x in u), key=lambda r: r[1])
         values = {n: float(v) for n, v in problem.params(space.to_x(u)).items()}
-        return _Fit(values, chi2, problem.n_residuals, _at_bound(problem, u), problem, u)
+        return _Fit(values, chi2, problem.n_observations, _at_bound(problem, u), problem, u)
 
     def _set_fit(self, effects, model, f: _Fit, free, fixed) -> SetFit:
         pred = evaluate(model, self.full, f.values)
@@ -1122,7 +1125,12 @@ class _Searcher:
         if m.quantity != "transmissibility":
             return 1.0
         direct = THROUGH.get(self.modules[effect].stage)
-        parts = [q for q in ("apparent_mass", "dynamic_stiffness") if q in ev.spectra]
+        # a measured part stands in for the model's only with its phase
+        parts = [
+            q
+            for q in ("apparent_mass", "dynamic_stiffness")
+            if q in ev.spectra and ev.spectra[q].phase_known
+        ]
         if direct not in parts and (direct or len(parts) < 2):
             return 1.0
         tr = ev.spectra["transmissibility"]
@@ -1157,7 +1165,7 @@ class _Searcher:
 
         def excess(substituted) -> float:
             """Chi-square of the prediction with `substituted` measured, minus its noise's."""
-            r2 = np.abs(np.log(predicted(substituted) / measured)) ** 2
+            r2 = np.abs(np.log(tr.as_measured(predicted(substituted)) / measured)) ** 2
             return float(np.sum((r2 - noise(substituted)) / var))
 
         e0 = excess(())
@@ -1335,7 +1343,8 @@ def search(
     testable, untestable = [], []
     for m in modules:
         sig = signature(m)
-        if not set(sig) & set(evidence.spectra):
+        seen = {q for q, s in evidence.spectra.items() if set(sig.get(q, ())) & set(s.parts)}
+        if not seen:
             untestable.append(m.name)
             continue
         sr.identifiable[m.name] = extensions.identifiable(m, evidence.spectra)
@@ -1564,7 +1573,7 @@ def _support(sr: _Searcher, s: SetFit, c: dict) -> dict[str, float]:
     points = int(sum(m.sum() for m in masks.values()))
     if points <= s.k:  # too few frequencies left to refit the set there
         return dict.fromkeys(s.effects, 0.5)
-    n = 2 * points
+    n = sum(len(sr.evidence.spectra[q].parts) * int(m.sum()) for q, m in masks.items())
 
     def chi2(t: SetFit) -> float:
         f = sr.fit(t.model, [t.values], t.free, masks, POLISH_STEPS)

@@ -73,7 +73,7 @@ def _gain(r, omega, sm, sp):
     """Return the fitted ``ln y`` of a constant offset, and its numbers."""
     wm, wp = 1 / sm**2, 1 / sp**2
     a = np.sum(wm * r.real) / np.sum(wm)
-    b = np.sum(wp * r.imag) / np.sum(wp)
+    b = np.sum(wp * r.imag) / np.sum(wp) if np.any(wp) else 0.0  # no phase: none fitted
     return np.full(r.shape, a + 1j * b), {"gain": float(np.expm1(a)), "phase_deg": np.rad2deg(b)}
 
 
@@ -137,13 +137,20 @@ def features(mismatches) -> list[tuple[Mismatch, list[Mismatch]]]:
 
 
 def _band(evidence: Evidence, predicted: np.ndarray, mismatch: Mismatch):
-    """Return the band's frequencies, ratio measured / model and noise (outliers left out)."""
+    """Return the band's frequencies, ratio measured / model and noise (outliers left out); a
+    magnitude-only spectrum's ratio of moduli, with an infinite phase noise (no phase to fit)."""
     q = mismatch.quantity
     s, noise = evidence.spectra[q], evidence.noise[q]
     lo, hi = mismatch.f_low_hz, mismatch.f_high_hz
     inside = (s.freq_hz >= lo / MARGIN) & (s.freq_hz <= hi * MARGIN) & evidence.keep[q]
-    f, y = s.freq_hz[inside], s.values[inside] / predicted[inside]
-    return f, y, noise.magnitude[inside], noise.phase[inside]
+    f, y = s.freq_hz[inside], s.values[inside] / s.as_measured(predicted[inside])
+    sp = noise.phase[inside] if s.phase_known else np.full(f.size, np.inf)
+    return f, y, noise.magnitude[inside], sp
+
+
+def _observations(evidence: Evidence, mismatch: Mismatch, f: np.ndarray) -> int:
+    """Return the real observations of the band's frequencies `f` (one each without phase)."""
+    return len(evidence.spectra[mismatch.quantity].parts) * f.size
 
 
 def _fits(f, y, lo, hi, sm, sp) -> tuple[float, dict]:
@@ -170,7 +177,7 @@ def best_shape_reduction(
     if f.size < 8:
         return 0.0, 0
     chi2_0, fits = _fits(f, y, mismatch.f_low_hz, mismatch.f_high_hz, sm, sp)
-    r, n = np.log(y), 2 * f.size
+    r, n = np.log(y), _observations(evidence, mismatch, f)
     bic = {k: float(_chi2(fit - r, sm, sp)) + m * np.log(n) for k, (fit, _, m) in fits.items()}
     best = min(bic, key=bic.get)
     return max(chi2_0 - float(_chi2(fits[best][0] - r, sm, sp)), 0.0), fits[best][2]
@@ -200,7 +207,7 @@ def describe_shape(evidence: Evidence, predicted: np.ndarray, mismatch: Mismatch
     )
     if f.size < 8:
         return other
-    n = 2 * f.size
+    n = _observations(evidence, mismatch, f)
     chi2_0, fits = _fits(f, y, lo, hi, sm, sp)
     bic = {k: float(_chi2(fit - r, sm, sp)) + m * np.log(n) for k, (fit, _, m) in fits.items()}
     best = min(bic, key=bic.get)
@@ -211,10 +218,15 @@ def describe_shape(evidence: Evidence, predicted: np.ndarray, mismatch: Mismatch
     if best == "resonance":
         text = f"a resonance near {v['f_r_hz']:.3g} Hz (Q about {v['q']:.2g}) in the {label}"
     elif best == "gain":
+        phase = (
+            f" (phase offset {v['phase_deg']:+.2g} deg)"
+            if evidence.spectra[mismatch.quantity].phase_known
+            else ""
+        )
         text = (
             f"a gain offset in the {label} at {band}: the measurement is "
-            f"{100 * abs(v['gain']):.2g} % {'above' if v['gain'] > 0 else 'below'} the model "
-            f"(phase offset {v['phase_deg']:+.2g} deg)"
+            f"{100 * abs(v['gain']):.2g} % {'above' if v['gain'] > 0 else 'below'} the model"
+            + phase
         )
     else:
         lag = "lags" if v["delay_s"] > 0 else "leads"

@@ -594,3 +594,46 @@ def test_a_hand_arm_impedance_on_a_handle_adopts_nothing_held_out_data_are_again
     for e in result.left_out:
         assert e.scores["held_out_chi2_reduction"] > -CV_TOLERANCE * np.sqrt(2 * n_test), e
     assert any("transmissibility" in n for n in result.limitations)  # coupling untestable
+
+
+def _moduli(data: dict, quantities) -> dict:
+    """The spectra of `quantities` as magnitude-only measurements (an ISO 10819 table)."""
+    return {
+        q: Spectrum(s.freq_hz, np.abs(s.values), q, name=s.name, phase_known=False)
+        if q in quantities
+        else s
+        for q, s in data.items()
+    }
+
+
+def test_the_base_seen_through_a_magnitude_only_transmissibility_shows_no_mismatch():
+    data = _moduli(noisy(spectra(paper_model()), seed=1, with_std=False), ("transmissibility",))
+    d = to_json(diagnose(data))
+    assert d["verdict"] == "no_mismatch", d["left_out"]
+    assert any("magnitude only" in w and "transmissibility" in w for w in d["warnings"])
+    assert all(m["kind"] != "phase" for m in d["mismatches"] if m["quantity"] == "transmissibility")
+
+
+def test_a_mounting_resonance_is_named_from_moduli_and_a_delay_is_not_looked_for_there():
+    from app.diagnose import extensions
+
+    truth = transducer_resonance(paper_model(), f_r=800.0, q=5.0)
+    data = _moduli(noisy(spectra(truth), seed=2, with_std=False), ("transmissibility",))
+    delay = extensions.get("sensor_delay")
+    # a delay changes phases only: a magnitude-only transmissibility cannot show one
+    assert extensions.identifiable(delay, data) == ("tau_am", "tau_ks")
+    assert extensions.identifiable(delay, {"transmissibility": data["transmissibility"]}) == ()
+    d = to_json(diagnose(data))
+    named = {e["effect"]: e for e in d["left_out"]}
+    assert "sensor_resonance" in named, (d["verdict"], d["left_out"], d["unexplained"])
+    assert "sensor_delay" not in named
+    # the mount is the transmissibility's: 800 Hz within a fifth
+    t_res = named["sensor_resonance"]["parameters"]["t_res_tr"]
+    assert 1 / abs(t_res) == pytest.approx(800.0, rel=0.2)
+
+
+def test_a_foam_is_named_from_moduli_alone():
+    data = _moduli(noisy(spectra(zener_glove(paper_model())), seed=1, with_std=False), QUANTITIES)
+    d = to_json(diagnose(data))
+    assert [e["effect"] for e in d["left_out"]] == ["glove_viscoelasticity"], d["rejected"]
+    assert d["verdict"] in ("explained", "partly_explained")

@@ -113,14 +113,14 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import cache
 from types import ModuleType
 
 import numpy as np
 
-from app.physics import QUANTITIES, STAGES, Model, ParameterTable
+from app.physics import QUANTITIES, STAGES, Model, ParameterTable, Spectrum
 
 __all__ = [
     "APPLIES_TO",
@@ -258,8 +258,10 @@ def identifiable(module: ModuleType, supplied) -> tuple[str, ...]:
     ----------
     module : module
         An extension.
-    supplied : iterable of str
-        The measured quantities at hand (``apparent_mass``, ...).
+    supplied : iterable of str, or mapping of Spectrum
+        The measured quantities at hand (``apparent_mass``, ...), or ``{quantity: Spectrum}``:
+        then a quantity whose measured parts hold none of those the effect changes there (a
+        delay, phase only, in a magnitude-only transmissibility) is not at hand for it.
 
     Returns
     -------
@@ -268,6 +270,12 @@ def identifiable(module: ModuleType, supplied) -> tuple[str, ...]:
         identifiable either.
     """
     have = set(supplied)
+    if isinstance(supplied, Mapping) and all(isinstance(s, Spectrum) for s in supplied.values()):
+        have = {
+            q
+            for q, spectrum in supplied.items()
+            if set(module.signature.get(q, PARTS)) & set(spectrum.parts)
+        }
     found = {
         name
         for name in module.PARAMETERS
