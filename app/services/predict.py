@@ -173,15 +173,16 @@ class Residuals:
         Measured frequencies [Hz].
     magnitude : ndarray
         ``ln|model / measured| / sigma_m`` [1] (in noise standard deviations; > 0: model high).
-    phase : ndarray
-        ``angle(model / measured) / sigma_p`` [1] (in noise standard deviations).
+    phase : ndarray or None
+        ``angle(model / measured) / sigma_p`` [1] (in noise standard deviations); None for a
+        magnitude-only spectrum.
     noise_source : str
         Where the noise came from: ``std``, ``coherence`` or ``estimated`` (from the scatter).
     """
 
     freq_hz: np.ndarray
     magnitude: np.ndarray
-    phase: np.ndarray
+    phase: np.ndarray | None
     noise_source: str
 
     def to_dict(self) -> dict:
@@ -189,7 +190,7 @@ class Residuals:
         return {
             "frequency_hz": self.freq_hz.tolist(),
             "magnitude": self.magnitude.tolist(),
-            "phase": self.phase.tolist(),
+            "phase": None if self.phase is None else self.phase.tolist(),
             "noise_source": self.noise_source,
         }
 
@@ -203,7 +204,7 @@ def _noise(spectrum: Spectrum) -> NoiseLevel:
     """Return the diagnosis's noise level of `spectrum` (`app.diagnose.noise.noise_level`)."""
     parts = [spectrum.freq_hz, spectrum.values, spectrum.std, spectrum.coherence]
     digest = hashlib.sha1(b"|".join(b"" if a is None else a.tobytes() for a in parts))
-    digest.update(str(spectrum.meta.get("n_averages")).encode())
+    digest.update(str((spectrum.meta.get("n_averages"), spectrum.phase_known)).encode())
     key = digest.hexdigest()
     if key not in _NOISE_CACHE:
         if len(_NOISE_CACHE) >= _NOISE_CACHE_SIZE:
@@ -218,8 +219,9 @@ def _residuals(spectrum: Spectrum, at_data: np.ndarray) -> Residuals | None:
         level = _noise(spectrum)
     except ValueError:  # too few points to estimate the noise from the scatter
         return None
-    r = log_residuals(at_data, spectrum.values, level.magnitude, level.phase)
-    return Residuals(spectrum.freq_hz, r.real, r.imag, level.source)
+    r = log_residuals(spectrum.as_measured(at_data), spectrum.values, level.magnitude, level.phase)
+    phase = r.imag if spectrum.phase_known else None
+    return Residuals(spectrum.freq_hz, r.real, phase, level.source)
 
 
 @dataclass(frozen=True)
@@ -351,8 +353,16 @@ def _report(model, freq_hz, params, measured, rule) -> PredictionReport:
     for q, s in measured.items():
         if s.quantity != q:
             raise ValueError(f"datasets.{q}: the spectrum holds {s.quantity}, expected {q}")
-    impedance = None
-    if "apparent_mass" in measured and "dynamic_stiffness" in measured:
+    impedance, notes = None, list(setup_warnings(measured))
+    parts = [measured[q] for q in ("apparent_mass", "dynamic_stiffness") if q in measured]
+    if len(parts) == 2 and not all(s.phase_known for s in parts):
+        notes.append(
+            "no mechanical-impedance transmissibility: it combines the measured apparent mass "
+            "and dynamic stiffness as complex values, and "
+            + " and ".join(s.quantity.replace("_", " ") for s in parts if not s.phase_known)
+            + " came without a phase"
+        )
+    elif len(parts) == 2:
         impedance = impedance_transmissibility(
             measured["apparent_mass"], measured["dynamic_stiffness"]
         )
@@ -361,7 +371,9 @@ def _report(model, freq_hz, params, measured, rule) -> PredictionReport:
         at_data = _require_finite(
             PREDICTORS[q](model, s.freq_hz, p), s.freq_hz, f"model {q} at the data"
         )
-        error = _finite(rms_relative_error(s, at_data), f"RMS relative error of the model {q}")
+        error = _finite(
+            rms_relative_error(s, s.as_measured(at_data)), f"RMS relative error of the model {q}"
+        )
         imp_error = None
         if q == "transmissibility" and impedance is not None:
             g = impedance.freq_hz
@@ -369,7 +381,7 @@ def _report(model, freq_hz, params, measured, rule) -> PredictionReport:
             if inside.size:
                 imp_error = _finite(
                     rms_relative_error(
-                        interpolate(s, inside), interpolate(impedance, inside).values
+                        interpolate(s, inside), s.as_measured(interpolate(impedance, inside).values)
                     ),
                     "RMS relative error of the mechanical-impedance transmissibility",
                 )
@@ -379,7 +391,7 @@ def _report(model, freq_hz, params, measured, rule) -> PredictionReport:
             residuals[q] = r
     tr = measured.get("transmissibility")
     return PredictionReport(
-        warnings=tuple(setup_warnings(measured)),
+        warnings=tuple(notes),
         prediction=pred,
         extensions=tuple(model.extensions),
         measured=measured,

@@ -250,10 +250,10 @@ class PreviewRows(BaseModel):
     """The first rows of the spectrum that would be stored (SI units, e^(+i omega t))."""
 
     frequency_hz: list[float]
-    real: list[float]
-    imag: list[float]
+    real: list[float] | None = Field(..., description="null for a magnitude-only spectrum")
+    imag: list[float] | None = Field(..., description="null for a magnitude-only spectrum")
     magnitude: list[float]
-    phase_deg: list[float]
+    phase_deg: list[float] | None = Field(..., description="null for a magnitude-only spectrum")
 
 
 class DatasetPreview(BaseModel):
@@ -297,14 +297,19 @@ class _SpectrumArrays(BaseModel):
     """The arrays of a spectrum JSON object."""
 
     frequency_hz: list[float] = Field(..., description="frequency [Hz], increasing")
-    real: list[float] = Field(..., description="real part [unit]")
-    imag: list[float] = Field(..., description="imaginary part [unit]")
+    real: list[float] | None = Field(..., description="real part [unit]; null without a phase")
+    imag: list[float] | None = Field(..., description="imaginary part [unit]; null without a phase")
     magnitude: list[float] = Field(..., description="|value| [unit], the same values as real, imag")
-    phase_deg: list[float] = Field(..., description="phase angle [deg], -180 to 180")
+    phase_deg: list[float] | None = Field(
+        ..., description="phase angle [deg], -180 to 180; null without a phase"
+    )
     std: list[float] | None = Field(
         None, description="standard deviation of the complex value [unit], or null"
     )
     coherence: list[float] | None = Field(None, description="coherence 0-1, or null")
+    phase_known: bool = Field(
+        True, description="false for a magnitude-only spectrum (an ISO 10819 transmissibility)"
+    )
 
 
 class SpectrumJSON(_SpectrumArrays):
@@ -337,7 +342,8 @@ class DemoDatasets(BaseModel):
 class DatasetJSON(BaseModel):
     """A spectrum posted as JSON: the spectrum JSON object (docs/contracts.md) plus ``subject``.
 
-    ``real`` + ``imag``, or ``magnitude`` + ``phase_deg``, or both when they agree; the same rules
+    ``real`` + ``imag``, or ``magnitude`` + ``phase_deg``, or both when they agree, or
+    ``magnitude`` alone (a magnitude-only spectrum); the same rules
     as a spectrum file (at least 5 distinct positive frequencies, unsorted rows sorted with a
     warning), checked by the same parser.
     """
@@ -356,12 +362,21 @@ class DatasetJSON(BaseModel):
                 }
             ],
             # what the parser enforces: one complete pair at least, never half of one
-            "anyOf": [{"required": ["real", "imag"]}, {"required": ["magnitude", "phase_deg"]}],
+            "anyOf": [{"required": ["real", "imag"]}, {"required": ["magnitude"]}],
             "dependentRequired": {
                 "real": ["imag"],
                 "imag": ["real"],
-                "magnitude": ["phase_deg"],
                 "phase_deg": ["magnitude"],
+            },
+            # a magnitude without its phase is the magnitude-only form: alone, not beside
+            # real and imag
+            "dependentSchemas": {
+                "magnitude": {
+                    "anyOf": [
+                        {"required": ["phase_deg"]},
+                        {"not": {"anyOf": [{"required": ["real"]}, {"required": ["imag"]}]}},
+                    ]
+                }
             },
         },
     )
@@ -379,6 +394,9 @@ class DatasetJSON(BaseModel):
     phase_deg: list[Finite] | None = None
     std: list[Annotated[Finite, Field(ge=0)]] | None = None
     coherence: list[Annotated[Finite, Field(ge=0, le=1)]] | None = None
+    phase_known: bool | None = Field(
+        None, description="false: the values are magnitudes only (their phase not measured)"
+    )
 
 
 class Grid(BaseModel):
@@ -479,8 +497,10 @@ class ResidualsJSON(BaseModel):
     magnitude: list[float] = Field(
         ..., description="ln|model / measured| / sigma_m [1]: in noise standard deviations"
     )
-    phase: list[float] = Field(
-        ..., description="angle(model / measured) / sigma_p [1]: in noise standard deviations"
+    phase: list[float] | None = Field(
+        ...,
+        description="angle(model / measured) / sigma_p [1]: in noise standard deviations; "
+        "null for a magnitude-only spectrum",
     )
     noise_source: Literal["std", "coherence", "estimated"] = Field(
         ..., description="the noise levels of the diagnosis: from std, coherence or the scatter"
@@ -1050,7 +1070,9 @@ class MagnitudePhase(BaseModel):
     """Modulus and phase of a spectrum (no real and imaginary parts: quartiles of each)."""
 
     magnitude: list[float] = Field(..., description="modulus [unit]")
-    phase_deg: list[float] = Field(..., description="unwrapped phase [deg]")
+    phase_deg: list[float] | None = Field(
+        ..., description="unwrapped phase [deg]; null when a member is magnitude-only"
+    )
 
 
 class GroupRequest(BaseModel):

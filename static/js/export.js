@@ -2,8 +2,11 @@
 
 const CSV_HEADER = ["series", "quantity", "frequency_hz", "real", "imag", "magnitude", "phase_deg"];
 
+/** Element `i` of array `a`, empty where the series has no such array (no phase measured). */
+const at = (a, i) => (a == null ? "" : a[i]);
+
 function rows(series, quantity, freq, c) {
-  return freq.map((f, i) => [series, quantity, f, c.real[i], c.imag[i], c.magnitude[i], c.phase_deg[i]]);
+  return freq.map((f, i) => [series, quantity, f, at(c.real, i), at(c.imag, i), c.magnitude[i], at(c.phase_deg, i)]);
 }
 
 function isoLines(prediction) {

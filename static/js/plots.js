@@ -81,7 +81,10 @@ export const PLOT_CONFIG = {
   toImageButtonOptions: { format: "png", width: 1100, height: 650, scale: 1 },
 };
 
-/** Magnitude and phase traces of one complex series ({real, imag, magnitude, phase_deg}). */
+/**
+ * Magnitude and phase traces of one complex series ({real, imag, magnitude, phase_deg}); a
+ * magnitude-only series (phase_deg null: an ISO 10819 transmissibility) has no phase trace.
+ */
 function seriesTraces(key, freq, series, label, style = STYLE[key]) {
   const s = label ? { ...style, name: label } : style;
   const markers = s.markers && freq.length <= MAX_MARKERS;
@@ -95,9 +98,11 @@ function seriesTraces(key, freq, series, label, style = STYLE[key]) {
     hovertemplate: `${s.name}<br>%{x:.4g} Hz: %{y:.4g}<extra></extra>`,
   };
   if (markers) common.marker = { size: 3, color: s.color };
-  return [
+  const traces = [
     { ...common, uid: `${key}-mag`, name: s.name, y: series.magnitude, xaxis: "x", yaxis: "y" },
-    {
+  ];
+  if (series.phase_deg != null) {
+    traces.push({
       ...common,
       uid: `${key}-phase`,
       name: `${s.name} (phase)`,
@@ -105,8 +110,9 @@ function seriesTraces(key, freq, series, label, style = STYLE[key]) {
       xaxis: "x2",
       yaxis: "y2",
       showlegend: false,
-    },
-  ];
+    });
+  }
+  return traces;
 }
 
 const MARGIN = { l: 64, r: 12, t: 34, b: 76 };
@@ -154,7 +160,7 @@ const RESIDUAL_PX = 110; // height of the residual panel under magnitude and pha
 function residualTraces(res) {
   // lines, not markers: one path per trace keeps the slider-to-redraw time low
   const common = { type: "scatter", mode: "lines", x: res.frequency_hz, xaxis: "x3", yaxis: "y3" };
-  return [
+  const traces = [
     {
       ...common,
       uid: "residual-mag",
@@ -163,15 +169,18 @@ function residualTraces(res) {
       line: { color: "#1f5fbf", width: 1 },
       hovertemplate: "magnitude residual<br>%{x:.4g} Hz: %{y:.3g} σ<extra></extra>",
     },
-    {
+  ];
+  if (res.phase != null) { // null: a magnitude-only spectrum has no phase residual
+    traces.push({
       ...common,
       uid: "residual-phase",
       name: "residual: phase",
       y: res.phase,
       line: { color: "#8a4fc8", width: 1, dash: "dot" },
       hovertemplate: "phase residual<br>%{x:.4g} Hz: %{y:.3g} σ<extra></extra>",
-    },
-  ];
+    });
+  }
+  return traces;
 }
 
 function layout(quantity, bands, xRange, widthPx, residuals = false) {

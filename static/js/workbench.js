@@ -63,6 +63,9 @@ function inferred(p) {
   if (p.source_quantity) {
     rows.splice(1, 0, ["values read as", `${SOURCES[p.source_quantity]}${p.source_unit ? ` [${p.source_unit}]` : ""}`]);
   }
+  if (p.first_rows.phase_deg == null) {
+    rows.push(["phase", "not given: magnitude only (compared with the model's modulus)"]);
+  }
   if (p.default_unit) rows.push(["unit line", p.default_unit]);
   rows.push(["subject", p.subject || "–"]);
   const conditions = Object.entries(p.conditions || {}).filter(([, v]) => v != null);
@@ -96,7 +99,8 @@ function renderPreview(p) {
   const r = p.first_rows;
   $("preview-rows").tBodies[0].replaceChildren(...r.frequency_hz.map((f, i) => {
     const row = document.createElement("tr");
-    for (const [v, d] of [[f, 5], [r.real[i], 4], [r.imag[i], 4], [r.magnitude[i], 4], [r.phase_deg[i], 4]]) {
+    const at = (a) => (a == null ? null : a[i]); // null: a magnitude-only spectrum's phase
+    for (const [v, d] of [[f, 5], [at(r.real), 4], [at(r.imag), 4], [r.magnitude[i], 4], [at(r.phase_deg), 4]]) {
       row.append(cell("td", formatValue(v, d), "num"));
     }
     return row;

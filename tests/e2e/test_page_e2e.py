@@ -477,3 +477,32 @@ def test_drag_and_drop_upload_and_extension_sliders(page, server, spectrum_files
     assert group.is_visible()
     for p in ext["parameters"]:
         assert page.locator(f"#group-{ext['name']} input[type=range][name={p['name']}]").count()
+
+
+def test_a_magnitude_only_transmissibility_is_plotted_without_a_phase(
+    page, server, spectrum_files, tmp_path
+):
+    """An ISO 10819 table (frequency and |TR|, no phase) beside complex hand and glove data:
+    its modulus is plotted and compared, no phase curve or phase residual is drawn for it, and
+    the mechanical-impedance curve still comes from the complex apparent mass and stiffness."""
+    require(server, "POST", "/api/datasets")
+    from app.io import read_spectrum
+
+    tr = read_spectrum(spectrum_files["transmissibility"], "transmissibility")
+    table = tmp_path / "iso10819_tr.csv"
+    rows = (f"{float(f)!r},{float(m)!r}" for f, m in zip(tr.freq_hz, tr.magnitude, strict=True))
+    table.write_text("frequency_hz,magnitude\n" + "\n".join(rows) + "\n")
+    open_app(page, server)
+    files = {**spectrum_files, "transmissibility": table}
+    upload_files(page, files)
+    measured = page.evaluate(TRACE_Y, ["plot-transmissibility", "measured-mag"])
+    np.testing.assert_allclose(measured, tr.magnitude, rtol=1e-12)
+    assert page.evaluate(TRACE_Y, ["plot-transmissibility", "measured-phase"]) is None
+    assert page.evaluate(TRACE_Y, ["plot-apparent_mass", "measured-phase"]), "complex data keep it"
+    assert page.evaluate(TRACE_Y, ["plot-transmissibility", "impedance-mag"]), "impedance model"
+    page.wait_for_function(
+        "() => (document.getElementById('plot-transmissibility').data || [])"
+        ".some((t) => t.uid === 'residual-mag')"
+    )
+    assert page.evaluate(TRACE_Y, ["plot-transmissibility", "residual-phase"]) is None
+    screenshot(page, "09-magnitude-only-tr")

@@ -207,7 +207,8 @@ def test_serve_allows_the_address_it_binds():
 FREQ = [10.0, 20.0, 40.0, 80.0, 160.0]
 PAIRS = [
     ({"real": [1.0] * 5}, 422),
-    ({"magnitude": [1.0] * 5}, 422),
+    ({"magnitude": [1.0] * 5}, 201),  # magnitude-only
+    ({"magnitude": [1.0] * 5, "phase_deg": [0.0] * 5, "imag": [0.0] * 5}, 422),
     ({}, 422),
     ({"real": [1.0] * 5, "imag": [0.0] * 5, "magnitude": [1.0] * 5}, 422),
     ({"real": [1.0] * 5, "imag": [0.0] * 5}, 201),

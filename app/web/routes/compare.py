@@ -26,8 +26,11 @@ _ERRORS = error_responses(
 )
 
 
-def _pair(magnitude: np.ndarray, phase_deg: np.ndarray) -> dict:
-    return {"magnitude": magnitude.tolist(), "phase_deg": phase_deg.tolist()}
+def _pair(magnitude: np.ndarray, phase_deg: np.ndarray | None) -> dict:
+    return {
+        "magnitude": magnitude.tolist(),
+        "phase_deg": None if phase_deg is None else phase_deg.tolist(),
+    }
 
 
 def _group_json(group: GroupSummary, warnings: list[str] = ()) -> dict:

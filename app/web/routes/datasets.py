@@ -310,7 +310,9 @@ def _preview(parsed: dict, filename: str, store) -> dict:
         "n_points": int(spectrum.freq_hz.size),
         "f_min_hz": float(spectrum.freq_hz[0]),
         "f_max_hz": float(spectrum.freq_hz[-1]),
-        "first_rows": {k: first[k][:_PREVIEW_ROWS] for k in _PREVIEW_COLUMNS},
+        "first_rows": {
+            k: None if first[k] is None else first[k][:_PREVIEW_ROWS] for k in _PREVIEW_COLUMNS
+        },
         "source_quantity": meta.get("source_quantity", "apparent_mass")
         if spectrum.quantity == "apparent_mass"
         else None,
