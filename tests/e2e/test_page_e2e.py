@@ -493,8 +493,12 @@ def test_a_magnitude_only_transmissibility_is_plotted_without_a_phase(
     rows = (f"{float(f)!r},{float(m)!r}" for f, m in zip(tr.freq_hz, tr.magnitude, strict=True))
     table.write_text("frequency_hz,magnitude\n" + "\n".join(rows) + "\n")
     open_app(page, server)
-    files = {**spectrum_files, "transmissibility": table}
-    upload_files(page, files)
+    page.set_input_files("input[name=file-transmissibility]", str(table))
+    page.locator("#import-preview").wait_for(state="visible")
+    assert "magnitude only" in page.locator("#preview-inferred").inner_text()
+    page.click("#preview-cancel")
+    page.locator("#import-preview").wait_for(state="hidden")
+    upload_files(page, {**spectrum_files, "transmissibility": table})
     measured = page.evaluate(TRACE_Y, ["plot-transmissibility", "measured-mag"])
     np.testing.assert_allclose(measured, tr.magnitude, rtol=1e-12)
     assert page.evaluate(TRACE_Y, ["plot-transmissibility", "measured-phase"]) is None
