@@ -620,6 +620,39 @@ def _relaxation_or_high_pass(result: Search, evidence: Evidence, limitations: li
     return True
 
 
+def _phase_unseen(result: Search, evidence: Evidence, limitations: list[str]) -> bool:
+    """Return whether a named effect changes a phase in every supplied quantity of its
+    signature that came without one, saying so.
+
+    An effect is told from other physics by all it changes, magnitude and phase (its
+    ``signature``; a channel-wise effect's, on the channels it has free). Where every supplied
+    quantity it changes lacks the phase that the effect also changes there, only its moduli are
+    seen: physics outside the candidates, or another candidate, whose moduli agree but whose
+    phases would not, is not ruled out (with all three quantities as moduli, the benchmark's
+    stiffness dip was named a tissue layer, a weak tissue layer a palm adapter). The effect may
+    be named, never confirmed: the verdict is at most ``partly_explained``.
+    """
+    unseen = []
+    for e in result.order:
+        module = extensions.get(e)
+        sig = dict(module.signature)
+        channel = getattr(module, "channel", {})
+        if channel:
+            active = {channel[n] for n in result.chosen.free if n in channel}
+            sig = {q: parts for q, parts in sig.items() if q in active}
+        seen = [q for q in sig if q in evidence.spectra]
+        if seen and all(not set(sig[q]) <= set(evidence.spectra[q].parts) for q in seen):
+            unseen.append((e, seen))
+    for e, seen in unseen:
+        limitations.append(
+            f"{e} changes the phase of the {' and '.join(LABELS[q] for q in seen)} as well as "
+            "the modulus, and no phase of it was supplied: the moduli it explains do not rule "
+            "out other physics with the same moduli. A measurement with its phase would confirm "
+            "it."
+        )
+    return bool(unseen)
+
+
 def _preload_or_stiffness_gain(result: Search, limitations: list[str]) -> None:
     """Say that a named glove preload with equal factors is also a gain error of the stiffness.
 
@@ -768,6 +801,7 @@ def diagnose(
         undecided = undecided or bool(caps)
         _preload_or_stiffness_gain(result, limitations)
         undecided = _relaxation_or_high_pass(result, evidence, limitations) or undecided
+        undecided = _phase_unseen(result, evidence, limitations) or undecided
         for e, reason in result.replaced.items():
             limitations.append(f"{e}: {reason}.")
         ci95 = chosen.ci95() if result.order else {}

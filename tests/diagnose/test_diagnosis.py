@@ -630,10 +630,21 @@ def test_a_mounting_resonance_is_named_from_moduli_and_a_delay_is_not_looked_for
     # the mount is the transmissibility's: 800 Hz within a fifth
     t_res = named["sensor_resonance"]["parameters"]["t_res_tr"]
     assert 1 / abs(t_res) == pytest.approx(800.0, rel=0.2)
+    # a resonance changes the phase too, and the transmissibility came without one: named, not
+    # confirmed
+    assert d["verdict"] == "partly_explained"
+    assert any("no phase of it was supplied" in n for n in d["limitations"])
 
 
 def test_a_foam_is_named_from_moduli_alone():
     data = _moduli(noisy(spectra(zener_glove(paper_model())), seed=1, with_std=False), QUANTITIES)
     d = to_json(diagnose(data))
     assert [e["effect"] for e in d["left_out"]] == ["glove_viscoelasticity"], d["rejected"]
-    assert d["verdict"] in ("explained", "partly_explained")
+    assert d["verdict"] == "partly_explained"  # its phases were never seen
+    unseen = [n for n in d["limitations"] if "no phase of it was supplied" in n]
+    assert len(unseen) == 1 and "glove dynamic stiffness and transmissibility" in unseen[0]
+    # the same foam with the stiffness's phase measured is confirmed
+    some = _moduli(noisy(spectra(zener_glove(paper_model())), seed=1), ("transmissibility",))
+    d = to_json(diagnose(some))
+    assert [e["effect"] for e in d["left_out"]] == ["glove_viscoelasticity"]
+    assert d["verdict"] == "explained", d["limitations"]
