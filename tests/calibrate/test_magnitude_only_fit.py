@@ -67,3 +67,17 @@ def test_the_hand_is_recovered_from_moduli_alone_with_intervals_from_one_part(mo
         lo, hi = moduli.ci95[name]
         assert lo <= truth[name] <= hi, name
         assert hi - lo >= 0.9 * (with_phase.ci95[name][1] - with_phase.ci95[name][0]), name
+
+
+def test_chi_square_of_moduli_counts_one_observation_per_frequency(model):
+    truth = {"k4": 1800.0, "c4": 2.2}
+    rng = np.random.default_rng(11)
+    clean = synthetic_spectrum(model, "dynamic_stiffness", F, truth, 0.0, 0.0)
+    sd = 0.03 * clean.magnitude  # the modulus's own standard deviation
+    noisy = replace(
+        _moduli(clean), values=clean.magnitude + sd * rng.standard_normal(F.size), std=sd
+    )
+    result = calibrate_glove(model, noisy, profile="none")
+    # about 90 moduli in the band, 2 parameters: chi2 / nu near 1 (within 4 sd of its 1)
+    nu = result.n_points - 2
+    assert abs(result.chi2_reduced - 1) < 4 * np.sqrt(2 / nu), result.chi2_reduced
