@@ -31,6 +31,11 @@ law. Families (issue 13, item 9):
     The base model alone, with outliers, coherence dips or heteroscedastic noise. Pass: silent
     (``no_mismatch`` or nothing in ``left_out``).
 
+``--moduli transmissibility`` (or ``all``) gives the transmissibility (or every quantity) of
+every case as moduli only, as an ISO 10819 table does (`as_moduli`): a delay in such a quantity
+changes only what was not measured, so it is no longer required there (naming it would still
+be wrong nowhere: it cannot be named).
+
 The scoring (`score`) is a pure function of the truth record and the diagnosis JSON (version 2
 of the contract in docs/diagnosis.md). The default 160 datasets took 5.6 CPU-minutes on the
 diagnosis of December 2026 (median 1.7 s per diagnosis): about 3 minutes with ``--jobs 2`` on
@@ -51,6 +56,7 @@ import numpy as np
 from scipy.stats import binomtest
 
 from app.diagnose import diagnose
+from app.physics import Spectrum
 from app.synthetic import (
     EFFECTS,
     OOV_KINDS,
@@ -137,6 +143,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--json", default=None, help="write every case and the summary here")
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    parser.add_argument(
+        "--moduli",
+        choices=tuple(MODULI),
+        default="none",
+        help="give these quantities as moduli only, without a phase (an ISO 10819 table)",
+    )
 
 
 # ----------------------------------------------------------------------------------------------
@@ -425,10 +437,49 @@ def _null_noise(kind: str, noise: dict, rng) -> dict:
 # running
 
 
-def run_case(case: tuple[str, int, int]) -> dict:
-    """Build, diagnose and score one case; return its row (truth, diagnosis summary, times)."""
+#: ``--moduli``: the quantities given without a phase.
+MODULI = {"none": (), "transmissibility": ("transmissibility",), "all": QUANTITY_NAMES}
+
+
+def as_moduli(record: dict, data: dict, quantities) -> tuple[dict, dict]:
+    """Return the case with `quantities` as magnitude-only spectra (their std that of the
+    modulus, ``std / sqrt 2`` of circular complex noise) and its expectations adjusted: a delay
+    whose truth changes only quantities given as moduli is invisible there (phase only), and
+    no longer required."""
+    out = {
+        q: Spectrum(
+            s.freq_hz,
+            np.abs(s.values),
+            q,
+            std=None if s.std is None else s.std / np.sqrt(2),
+            name=s.name,
+            meta=s.meta,
+            phase_known=False,
+        )  # fmt: skip
+        if q in quantities
+        else s
+        for q, s in data.items()
+    }
+    hidden = {
+        st["effect"]
+        for st in record["stages"]
+        if st["effect"] == "sensor_delay" and set(st["quantities"]) <= set(quantities)
+    }
+    record = dict(
+        record,
+        moduli=[q for q in data if q in quantities],
+        required=[e for e in record["required"] if e not in hidden],
+    )
+    return record, out
+
+
+def run_case(case: tuple[str, int, int], moduli=()) -> dict:
+    """Build, diagnose and score one case (the `moduli` quantities without a phase); return its
+    row (truth, diagnosis summary, times)."""
     family, index, seed = case
     record, data = build_case(family, index, seed)
+    if moduli:
+        record, data = as_moduli(record, data, moduli)
     t, cpu = time.perf_counter(), time.process_time()
     error = ""
     try:
@@ -669,18 +720,22 @@ def run(args: argparse.Namespace) -> int:
         progress(row)
         write(None)  # the cases so far survive an interrupted run
 
+    moduli = MODULI[args.moduli]
     if args.jobs == 1:
         for case in cases:
-            done(run_case(case))
+            done(run_case(case, moduli))
     else:
         with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            for future in as_completed([pool.submit(run_case, c) for c in cases]):
+            for future in as_completed([pool.submit(run_case, c, moduli) for c in cases]):
                 done(future.result())
     order = {c: i for i, c in enumerate(cases)}
     rows.sort(
         key=lambda r: order[(r["record"]["family"], r["record"]["index"], r["record"]["seed"])]
     )
     lines, figures = summarise(rows)
+    if moduli:
+        lines.insert(0, f"given as moduli only (no phase): {', '.join(moduli)}")
+    figures["moduli"] = list(moduli)
     figures["elapsed_s"] = time.perf_counter() - t0
     figures["jobs"] = args.jobs
     print("\n".join(lines))

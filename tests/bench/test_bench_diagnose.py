@@ -38,3 +38,27 @@ def test_bench_diagnose_reports_several_seeds_together(tmp_path, capsys):
 def test_bench_diagnose_names_a_bad_seed_list(capsys):
     assert main(["bench", "diagnose", "--datasets", "2", "--seeds", "3,x"]) != 0
     assert "--seeds '3,x'" in capsys.readouterr().err
+
+
+def test_moduli_give_the_cases_without_phase_and_no_longer_require_a_hidden_delay(capsys):
+    from app.bench.diagnose import FAMILIES, as_moduli, build_case
+
+    index = next(  # the single family's delay in the transmissibility channel
+        i
+        for i in range(FAMILIES["single"] * 4)
+        if (r := build_case("single", i, 5)[0])["effects"] == ["sensor_delay"]
+        and r["stages"][0]["quantities"] == ["transmissibility"]
+    )
+    record, data = build_case("single", index, 5)
+    assert record["required"] == ["sensor_delay"]
+    moduli, given = as_moduli(record, data, ("transmissibility",))
+    assert moduli["required"] == [] and moduli["allowed"] == ["sensor_delay"]
+    assert moduli["moduli"] == ["transmissibility"]
+    assert not given["transmissibility"].phase_known and given["apparent_mass"].phase_known
+    assert given["transmissibility"].magnitude == pytest.approx(data["transmissibility"].magnitude)
+    # a delay in a quantity with its phase stays required
+    kept, _ = as_moduli(record, data, ("apparent_mass",))
+    assert kept["required"] == ["sensor_delay"]
+    args = ["bench", "diagnose", "--datasets", "2", "--families", "oov,null", "--seed", "3"]
+    assert main([*args, "--moduli", "all"]) == 0
+    assert "given as moduli only (no phase): apparent_mass" in capsys.readouterr().out
