@@ -34,7 +34,7 @@ export function resultsCsv({ prediction, parameters, extensions }) {
   if (imp) table.push(...rows("impedance_model", "transmissibility", imp.frequency_hz, imp));
   // normalised residuals at the measured frequencies: real = magnitude, imag = phase [sigma]
   for (const [q, r] of Object.entries(prediction.residuals || {})) {
-    r.frequency_hz.forEach((f, i) => table.push(["residual_sigma", q, f, r.magnitude[i], r.phase[i], "", ""]));
+    r.frequency_hz.forEach((f, i) => table.push(["residual_sigma", q, f, r.magnitude[i], at(r.phase, i), "", ""]));
   }
   for (const row of table) lines.push(row.join(","));
   return `${lines.join("\n")}\n`;

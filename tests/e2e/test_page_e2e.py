@@ -510,3 +510,9 @@ def test_a_magnitude_only_transmissibility_is_plotted_without_a_phase(
     )
     assert page.evaluate(TRACE_Y, ["plot-transmissibility", "residual-phase"]) is None
     screenshot(page, "09-magnitude-only-tr")
+    with page.expect_download() as info:  # the measured TR's phase cells are left empty
+        page.click("#download-csv")
+    rows = [r.split(",") for r in Path(info.value.path()).read_text().splitlines()]
+    measured = [r for r in rows if r[:2] == ["measured", "transmissibility"]]
+    assert len(measured) == tr.freq_hz.size
+    assert all(r[3] == r[4] == r[6] == "" and float(r[5]) > 0 for r in measured)
