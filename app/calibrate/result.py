@@ -193,11 +193,14 @@ def rms_relative_error(measured, predicted) -> float:
     Parameters
     ----------
     measured : Spectrum or array_like
-        Measured complex values (non-zero).
+        Measured complex values (non-zero); a magnitude-only spectrum is compared with the
+        moduli of `predicted` (`Spectrum.as_measured`).
     predicted : array_like
         Model values at the same frequencies, complex.
     """
     d = measured.values if isinstance(measured, Spectrum) else np.asarray(measured)
+    if isinstance(measured, Spectrum):
+        predicted = measured.as_measured(np.asarray(predicted))
     with np.errstate(divide="ignore", invalid="ignore"):
         return float(np.sqrt(np.mean(np.abs(np.asarray(predicted) / d - 1) ** 2)))
 

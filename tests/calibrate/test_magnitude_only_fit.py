@@ -81,3 +81,15 @@ def test_chi_square_of_moduli_counts_one_observation_per_frequency(model):
     # about 90 moduli in the band, 2 parameters: chi2 / nu near 1 (within 4 sd of its 1)
     nu = result.n_points - 2
     assert abs(result.chi2_reduced - 1) < 4 * np.sqrt(2 / nu), result.chi2_reduced
+
+
+def test_the_rms_relative_error_of_moduli_ignores_the_model_phase():
+    from app.calibrate import rms_relative_error
+    from app.physics import Spectrum
+
+    f = np.array([10.0, 20.0, 40.0, 80.0, 160.0])
+    measured = Spectrum(f, [1.0, 2.0, 2.0, 1.0, 0.5], "transmissibility", phase_known=False)
+    model = np.array([1j, -2.0, 2.0 * np.exp(0.7j), -1j, 0.55j])  # moduli right but the last
+    assert rms_relative_error(measured, model) == pytest.approx(0.1 / np.sqrt(5), rel=1e-12)
+    with_phase = Spectrum(f, [1.0, 2.0, 2.0, 1.0, 0.5], "transmissibility")
+    assert rms_relative_error(with_phase, model) > 0.5
