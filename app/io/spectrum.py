@@ -745,10 +745,15 @@ def _json_array(obj: dict, key: str, label: str) -> np.ndarray | None:
     return np.asarray(value, dtype=float)
 
 
+def _magnitude_alone(arrays: dict) -> bool:
+    """Return whether the value fields given are `magnitude` alone (a magnitude-only spectrum)."""
+    return set(arrays) & {"real", "imag", "magnitude", "phase_deg"} == {"magnitude"}
+
+
 def _json_values(arrays: dict, label: str) -> np.ndarray:
     """Return the complex values from real/imag and/or magnitude/phase_deg, or the magnitudes
     (a magnitude-only spectrum: `magnitude` alone)."""
-    if set(arrays) & {"real", "imag", "magnitude", "phase_deg"} == {"magnitude"}:
+    if _magnitude_alone(arrays):
         magnitude = arrays["magnitude"]
         _check_nonnegative(
             magnitude, (np.arange(1, magnitude.size + 1), "magnitude"), label, "magnitude"
@@ -865,13 +870,12 @@ def spectrum_from_json(obj, quantity: str | None = None, name: str | None = None
                 column=key,
             )
     values = _json_values(arrays, label)
-    phase_known = set(arrays) & {"real", "imag", "magnitude", "phase_deg"} != {"magnitude"}
     flag = obj.get("phase_known", True)
     if not isinstance(flag, bool):
         raise SpectrumFormatError(
             f"phase_known {flag!r}: expected true or false", label, column="phase_known"
         )
-    phase_known = phase_known and flag
+    phase_known = flag and not _magnitude_alone(arrays)
     index = np.arange(1, n + 1)
     locate = {
         "frequency": (index, "frequency_hz"),

@@ -371,9 +371,7 @@ def _report(model, freq_hz, params, measured, rule) -> PredictionReport:
         at_data = _require_finite(
             PREDICTORS[q](model, s.freq_hz, p), s.freq_hz, f"model {q} at the data"
         )
-        error = _finite(
-            rms_relative_error(s, s.as_measured(at_data)), f"RMS relative error of the model {q}"
-        )
+        error = _finite(rms_relative_error(s, at_data), f"RMS relative error of the model {q}")
         imp_error = None
         if q == "transmissibility" and impedance is not None:
             g = impedance.freq_hz
@@ -381,7 +379,7 @@ def _report(model, freq_hz, params, measured, rule) -> PredictionReport:
             if inside.size:
                 imp_error = _finite(
                     rms_relative_error(
-                        interpolate(s, inside), s.as_measured(interpolate(impedance, inside).values)
+                        interpolate(s, inside), interpolate(impedance, inside).values
                     ),
                     "RMS relative error of the mechanical-impedance transmissibility",
                 )
