@@ -51,12 +51,12 @@ import sys
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
 
 import numpy as np
 from scipy.stats import binomtest
 
 from app.diagnose import diagnose
-from app.physics import Spectrum
 from app.synthetic import (
     EFFECTS,
     OOV_KINDS,
@@ -447,15 +447,7 @@ def as_moduli(record: dict, data: dict, quantities) -> tuple[dict, dict]:
     whose truth changes only quantities given as moduli is invisible there (phase only), and
     no longer required."""
     out = {
-        q: Spectrum(
-            s.freq_hz,
-            np.abs(s.values),
-            q,
-            std=None if s.std is None else s.std / np.sqrt(2),
-            name=s.name,
-            meta=s.meta,
-            phase_known=False,
-        )  # fmt: skip
+        q: replace(s, std=s.part_std, phase_known=False)  # the moduli (`Spectrum`)
         if q in quantities
         else s
         for q, s in data.items()

@@ -174,10 +174,9 @@ class Objective:
                 f"{label}: the measured value at {at:g} Hz is zero; the {self.name} objective "
                 "needs non-zero values (use objective='paper' or narrow the band)"
             )
-        # a complex value's std shares out over two real parts; a modulus's is its own
-        parts = np.sqrt(2.0) if spectrum.phase_known else 1.0
+        part_std = None if std is None else spectrum.part_std[index]
         if self.name == "default":
-            return magnitude if std is None else std / parts
+            return magnitude if std is None else part_std
         given = (self.noise or {}).get(quantity)
         if given is None:
             if std is None:
@@ -185,7 +184,7 @@ class Objective:
                     f"{label}: the noise objective needs the noise of {quantity} (give noise "
                     "levels or a std column)"
                 )
-            sigma_m = sigma_p = std / magnitude / parts
+            sigma_m = sigma_p = part_std / magnitude
         else:
             n = spectrum.freq_hz.size
             sigma_m, sigma_p = (np.broadcast_to(np.asarray(s, float), (n,))[index] for s in given)

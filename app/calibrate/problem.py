@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.physics import PREDICTORS, QUANTITIES, Model, Spectrum
+from app.physics.spectrum import as_measured
 
 from .objectives import Objective
 
@@ -127,7 +128,7 @@ class Block:
 
     def as_measured(self, values):
         """Return model `values` as the block measures them (moduli without the phase)."""
-        return values if self.phase_known else np.abs(values).astype(complex)
+        return as_measured(values, self.phase_known)
 
 
 @dataclass(frozen=True)

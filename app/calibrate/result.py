@@ -298,8 +298,7 @@ def summarise(
             has_std = False
         else:
             miss = np.abs(pred[inside] - s.values[inside]) ** 2
-            # a complex value's std spreads over its two parts; a modulus's is its own
-            chi2 += float(np.sum(len(s.parts) * miss / s.std[inside] ** 2))
+            chi2 += float(np.sum(miss / s.part_std[inside] ** 2))
     if problem.objective.name == "noise":
         chi2, has_std = found.cost, True
     chi2_reduced = chi2 / dof if has_std and dof > 0 else None

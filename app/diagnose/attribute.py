@@ -33,7 +33,7 @@ from app.physics import Model, common_grid, interpolate
 
 from .evidence import MODEL_FUNCTIONS, Evidence
 
-__all__ = ["Attribution", "attribute", "log_noise"]
+__all__ = ["Attribution", "attribute", "log_noise", "phased_parts"]
 
 
 @dataclass(frozen=True)
@@ -67,6 +67,16 @@ def log_noise(evidence: Evidence, q: str, f: np.ndarray) -> np.ndarray:
     return np.interp(np.log(f), x, n.magnitude**2 + phase)
 
 
+def phased_parts(evidence: Evidence) -> list[str]:
+    """Return the supplied parts' measurements (apparent mass, dynamic stiffness) that carry
+    their phase: only those can stand in for the model's part in ``TR = K / (K - w^2 M)``."""
+    return [
+        q
+        for q in ("apparent_mass", "dynamic_stiffness")
+        if q in evidence.spectra and evidence.spectra[q].phase_known
+    ]
+
+
 def attribute(
     evidence: Evidence, model: Model, params: dict, mismatched: bool
 ) -> Attribution | None:
@@ -86,12 +96,7 @@ def attribute(
     if "transmissibility" not in evidence.spectra:
         return None
     tr = evidence.spectra["transmissibility"]
-    # a measured part stands in for the model's only with its phase (TR = K / (K - w^2 M))
-    parts = [
-        q
-        for q in ("apparent_mass", "dynamic_stiffness")
-        if q in evidence.spectra and evidence.spectra[q].phase_known
-    ]
+    parts = phased_parts(evidence)
     others = [evidence.spectra[q] for q in parts]
     try:
         f = common_grid(tr, *others)

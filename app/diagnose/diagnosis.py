@@ -43,7 +43,7 @@ from .evidence import LABELS, MODEL_FUNCTIONS, Evidence, evaluate, gather, norma
 from .locate import Mismatch, locate
 from .noise import NoiseLevel
 from .report import explain, to_json
-from .search import NAMED_INCLUSION, Search, polish_on, search
+from .search import NAMED_INCLUSION, Search, polish_on, search, signature
 from .shapes import Shape, describe_shape, features
 
 __all__ = [
@@ -634,12 +634,7 @@ def _phase_unseen(result: Search, evidence: Evidence, limitations: list[str]) ->
     """
     unseen = []
     for e in result.order:
-        module = extensions.get(e)
-        sig = dict(module.signature)
-        channel = getattr(module, "channel", {})
-        if channel:
-            active = {channel[n] for n in result.chosen.free if n in channel}
-            sig = {q: parts for q, parts in sig.items() if q in active}
+        sig = signature(extensions.get(e), result.chosen.free)
         seen = [q for q in sig if q in evidence.spectra]
         if seen and all(not set(sig[q]) <= set(evidence.spectra[q].parts) for q in seen):
             unseen.append((e, seen))

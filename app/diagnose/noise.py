@@ -345,9 +345,7 @@ def _checked(spectrum: Spectrum, rel: np.ndarray, source: str) -> NoiseLevel:
 def noise_level(spectrum: Spectrum) -> NoiseLevel:
     """Return the relative noise of `spectrum` per frequency (see the module for the rules)."""
     if spectrum.std is not None:
-        # a complex value's std shares out over its two parts; a modulus's is its own
-        parts = np.sqrt(2) if spectrum.phase_known else 1.0
-        rel = spectrum.std / np.maximum(spectrum.magnitude, np.finfo(float).tiny) / parts
+        rel = spectrum.part_std / np.maximum(spectrum.magnitude, np.finfo(float).tiny)
         return _checked(spectrum, rel, "std")
     _check_points(spectrum)
     x = np.log(spectrum.freq_hz)

@@ -117,7 +117,7 @@ from app.calibrate import Search as Found
 from app.physics import Model, interpolate
 
 from . import extensions
-from .attribute import log_noise
+from .attribute import log_noise, phased_parts
 from .evidence import MODEL_FUNCTIONS, Evidence, evaluate, normalised_residuals
 from .locate import Mismatch, bands, locate
 from .noise import FLOOR_MAGNITUDE, FLOOR_PHASE
@@ -186,9 +186,16 @@ SLOPE_RATIO = 2.0
 Progress = Callable[[float, str], None]
 
 
-def signature(module: ModuleType) -> dict[str, tuple[str, ...]]:
-    """Return ``{quantity: parts}``: what the effect can change (its declared ``signature``)."""
-    return dict(module.signature)
+def signature(module: ModuleType, free=None) -> dict[str, tuple[str, ...]]:
+    """Return ``{quantity: parts}``: what the effect can change (its declared ``signature``);
+    with `free` (the parameters a fit has free), a channel-wise effect's on those channels only
+    (a delay in the apparent mass alone changes the apparent mass's phase alone)."""
+    sig = dict(module.signature)
+    channel = getattr(module, "channel", {})
+    if free is not None and channel:
+        active = {channel[n] for n in free if n in channel}
+        sig = {q: parts for q, parts in sig.items() if q in active}
+    return sig
 
 
 @dataclass(frozen=True)
@@ -1125,12 +1132,7 @@ class _Searcher:
         if m.quantity != "transmissibility":
             return 1.0
         direct = THROUGH.get(self.modules[effect].stage)
-        # a measured part stands in for the model's only with its phase
-        parts = [
-            q
-            for q in ("apparent_mass", "dynamic_stiffness")
-            if q in ev.spectra and ev.spectra[q].phase_known
-        ]
+        parts = phased_parts(ev)
         if direct not in parts and (direct or len(parts) < 2):
             return 1.0
         tr = ev.spectra["transmissibility"]
@@ -1211,11 +1213,7 @@ class _Searcher:
         delay in the apparent mass alone changes the apparent mass's phase alone: what it
         removes from the transmissibility the refitted base carries there)."""
         module = self.modules[effect]
-        sig = signature(module)
-        channel = getattr(module, "channel", {})
-        if channel:
-            active = {channel[n] for n in s.free if n in channel}
-            sig = {q: parts for q, parts in sig.items() if q in active}
+        sig = signature(module, s.free)
         band = getattr(module, "band_hz", None)
 
         def in_signature(m: Mismatch) -> bool:
@@ -1342,9 +1340,7 @@ def search(
     rejected: dict[str, str] = {}
     testable, untestable = [], []
     for m in modules:
-        sig = signature(m)
-        seen = {q for q, s in evidence.spectra.items() if set(sig.get(q, ())) & set(s.parts)}
-        if not seen:
+        if not set(signature(m)) & extensions.at_hand(m, evidence.spectra):
             untestable.append(m.name)
             continue
         sr.identifiable[m.name] = extensions.identifiable(m, evidence.spectra)

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-__all__ = ["QUANTITIES", "UNITS", "Spectrum"]
+__all__ = ["QUANTITIES", "UNITS", "Spectrum", "as_measured"]
 
 #: Quantities a spectrum may hold, with their SI unit.
 UNITS: dict[str, str] = {
@@ -15,6 +15,12 @@ UNITS: dict[str, str] = {
     "transmissibility": "1",
 }
 QUANTITIES: tuple[str, ...] = tuple(UNITS)
+
+
+def as_measured(values, phase_known: bool):
+    """Return complex `values` as a measurement of them holds them: as given, or their moduli
+    (real, non-negative) when the phase is not measured."""
+    return values if phase_known else np.abs(values).astype(complex)
 
 
 @dataclass(frozen=True)
@@ -77,8 +83,7 @@ class Spectrum:
         if not np.all(np.isfinite(v)):
             bad = int(np.flatnonzero(~np.isfinite(v))[0])
             raise ValueError(f"values[{bad}] = {complex(v[bad])!r} is not finite")
-        if not self.phase_known:
-            v = np.abs(v).astype(complex)
+        v = as_measured(v, self.phase_known)
         object.__setattr__(self, "freq_hz", f)
         object.__setattr__(self, "values", v)
         object.__setattr__(self, "unit", self.unit or UNITS[self.quantity])
@@ -117,7 +122,13 @@ class Spectrum:
     def as_measured(self, values):
         """Return model `values` (any shape ending in this spectrum's frequencies) as this
         spectrum measured them: their moduli when its phase was not measured, else as given."""
-        return values if self.phase_known else np.abs(values).astype(complex)
+        return as_measured(values, self.phase_known)
+
+    @property
+    def part_std(self) -> np.ndarray | None:
+        """Standard deviation of each measured real part [`unit`]: the complex value's `std`
+        shared over its two parts (``std / sqrt 2``), or a modulus's own; None without a std."""
+        return None if self.std is None else self.std / np.sqrt(len(self.parts))
 
     def __len__(self) -> int:
         return self.freq_hz.size

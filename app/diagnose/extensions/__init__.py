@@ -129,6 +129,7 @@ __all__ = [
     "PARTS",
     "REQUIRED",
     "Rival",
+    "at_hand",
     "discover",
     "get",
     "identifiable",
@@ -251,6 +252,16 @@ def discover() -> tuple[ModuleType, ...]:
     return tuple(sorted(modules, key=lambda m: m.name))
 
 
+def at_hand(module: ModuleType, spectra: Mapping[str, Spectrum]) -> set[str]:
+    """Return the quantities of `spectra` at hand for `module`: those it does not change, and
+    those whose measured parts hold one it changes there (not a delay's phase in moduli)."""
+    return {
+        q
+        for q, spectrum in spectra.items()
+        if set(module.signature.get(q, PARTS)) & set(spectrum.parts)
+    }
+
+
 def identifiable(module: ModuleType, supplied) -> tuple[str, ...]:
     """Return the parameters of `module` identifiable from the `supplied` quantities.
 
@@ -271,11 +282,7 @@ def identifiable(module: ModuleType, supplied) -> tuple[str, ...]:
     """
     have = set(supplied)
     if isinstance(supplied, Mapping) and all(isinstance(s, Spectrum) for s in supplied.values()):
-        have = {
-            q
-            for q, spectrum in supplied.items()
-            if set(module.signature.get(q, PARTS)) & set(spectrum.parts)
-        }
+        have = at_hand(module, supplied)
     found = {
         name
         for name in module.PARAMETERS
