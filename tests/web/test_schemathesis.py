@@ -56,10 +56,23 @@ STATEFUL_SETTINGS = settings(
     suppress_health_check=list(HealthCheck),
 )
 STATEFUL_BUDGET_S = 60.0
-#: ... or longer, up to this, until the operations below answered 2xx (a loaded machine).
+#: ... or longer, up to this, until each group below answered 2xx at least once (a loaded machine).
 STATEFUL_CAP_S = 180.0
-STATEFUL_MUST_REACH = ("GET /api/jobs/{job_id}", "POST /api/calibrate/hand",
-                       "POST /api/calibrate/glove", "POST /api/diagnose")  # fmt: skip
+#: What the links must lead the stateful run into: groups of operations, each reached when one of
+#: them answered 2xx. Each group is a target of several links, so that a run reaches it whatever
+#: scenarios it happens to draw. A target of one link only (diagnose and predict: the demo's) is
+#: reached or not by chance, and the chance is shared by every run of a session: a fresh-clone CI
+#: run followed the demo's Diagnose link in none of 58 runs (723 diagnose requests, all with
+#: generated ids), where local runs followed it 5-28 times. That every link leads to a 2xx is
+#: asserted without chance by tests/web/test_schemas.py (it follows each one); the seeded phase
+#: above validates diagnose's 2xx answers against the schema.
+STATEFUL_MUST_REACH = {
+    "a calibration": ("POST /api/calibrate/hand", "POST /api/calibrate/glove",
+                      "POST /api/calibrate/hand/jobs", "POST /api/calibrate/glove/jobs"),
+    "a job's status": ("GET /api/jobs/{job_id}",),
+    "a stored dataset": ("GET /api/datasets/{dataset_id}",
+                         "GET /api/datasets/{dataset_id}/original"),
+}  # fmt: skip
 
 
 def _served(tmp, token: str | None = TOKEN):
@@ -145,6 +158,12 @@ def _reached(counts: dict) -> set[str]:
     return {label for label, got in counts.items() if any(200 <= s < 300 for _, s in got)}
 
 
+def _groups_missed(counts: dict) -> set[str]:
+    """Return the groups of STATEFUL_MUST_REACH none of whose operations answered 2xx."""
+    reached = _reached(counts)
+    return {group for group, labels in STATEFUL_MUST_REACH.items() if not reached & set(labels)}
+
+
 def _report(phase: str, counts: dict) -> None:
     """Print, per documented operation, the cases and 2xx answers by generation mode."""
     print(f"\nschemathesis {phase}: per operation, cases (2xx) of positive / negative data")
@@ -204,7 +223,7 @@ def test_the_seeded_run_reached_calibrate_diagnose_and_jobs():
     assert not missed, dict(SEEDED_COUNTS)
 
 
-def test_stateful_links_reach_calibrate_diagnose_and_jobs(tmp_path):
+def test_stateful_links_reach_calibrations_jobs_and_datasets(tmp_path):
     # Without a token: a negative case missing its Authorization header would be made valid by
     # a header added here (the seeded phase and tests/web/test_auth.py cover the token).
     client = _served(tmp_path, token=None)
@@ -255,7 +274,7 @@ def test_stateful_links_reach_calibrate_diagnose_and_jobs(tmp_path):
         # members, still fail the test).
         runs, inconclusive, start = 0, 0, time.monotonic()
         while (elapsed := time.monotonic() - start) < STATEFUL_BUDGET_S or (
-            elapsed < STATEFUL_CAP_S and set(STATEFUL_MUST_REACH) - _reached(counts)
+            elapsed < STATEFUL_CAP_S and _groups_missed(counts)
         ):
             runs += 1
             try:
@@ -268,4 +287,4 @@ def test_stateful_links_reach_calibrate_diagnose_and_jobs(tmp_path):
     print(
         f"  {runs} runs of {STATEFUL_SETTINGS.max_examples} scenarios, {inconclusive} ended early"
     )
-    assert not set(STATEFUL_MUST_REACH) - _reached(counts), dict(counts)
+    assert not _groups_missed(counts), dict(counts)
