@@ -36,6 +36,10 @@ every case as moduli only, as an ISO 10819 table does (`as_moduli`): a delay in 
 changes only what was not measured, so it is no longer required there (naming it would still
 be wrong nowhere: it cannot be named).
 
+``--baseline before.json`` (the ``--json`` file of an earlier run) ends the report with every
+case of both runs whose verdict or named effects (probabilities to 2 decimals) differ, and the
+right count of each: how a change meant to keep behaviour is checked on every seed.
+
 The scoring (`score`) is a pure function of the truth record and the diagnosis JSON (version 2
 of the contract in docs/diagnosis.md). The default 160 datasets took 5.6 CPU-minutes on the
 diagnosis of December 2026 (median 1.7 s per diagnosis): about 3 minutes with ``--jobs 2`` on
@@ -142,6 +146,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"comma-separated families to run (of {', '.join(FAMILIES)})",
     )
     parser.add_argument("--json", default=None, help="write every case and the summary here")
+    parser.add_argument(
+        "--baseline",
+        default=None,
+        help="a --json file of an earlier run: list every case whose verdict or named effects "
+        "changed since, and the right count of both (a change that claims to keep behaviour)",
+    )
     parser.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     parser.add_argument(
         "--moduli",
@@ -682,9 +692,53 @@ def _seeds(text: str) -> list[int]:
     return seeds
 
 
+def _key(row: dict) -> tuple[str, int, int]:
+    rec = row["record"]
+    return rec["family"], rec["index"], rec["seed"]
+
+
+def _outcome(row: dict) -> tuple[str, tuple]:
+    """Return a case's verdict and ``(effect, probability to 2 decimals)`` of its names."""
+    named = tuple((e["effect"], round(e["probability"] or 0.0, 2)) for e in row["left_out"])
+    return row["score"]["verdict"], named
+
+
+def load_baseline(path: str) -> dict[tuple[str, int, int], dict]:
+    """Return the cases of a ``--json`` file by (family, index, seed); ValueError naming the
+    file when it is not one."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            cases = json.load(fh)["cases"]
+        return {_key(row): row for row in cases}
+    except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise ValueError(f"--baseline {path}: not a bench diagnose --json file ({exc})") from exc
+
+
+def compare(rows: list[dict], baseline: dict) -> list[str]:
+    """Return the report of `rows` against the `baseline` cases: the cases of both whose
+    verdict or named effects differ, and the right count of each run over those cases."""
+    both = [r for r in rows if _key(r) in baseline]
+    lines = [f"against the baseline: {len(both)} of {len(rows)} cases in both runs"]
+    for r in both:
+        old = baseline[_key(r)]
+        if _outcome(old) != _outcome(r):
+            (v0, n0), (v1, n1) = _outcome(old), _outcome(r)
+            family, index, seed = _key(r)
+            lines.append(
+                f"  {family} #{index} seed {seed}: {v0} {list(n0)} "
+                f"{'pass' if old['score']['pass'] else 'FAIL'} -> {v1} {list(n1)} "
+                f"{'pass' if r['score']['pass'] else 'FAIL'}"
+            )
+    before = sum(bool(baseline[_key(r)]["score"]["pass"]) for r in both)
+    after = sum(bool(r["score"]["pass"]) for r in both)
+    lines.append(f"changed: {len(lines) - 1} case(s); right {before} -> {after} of {len(both)}")
+    return lines
+
+
 def run(args: argparse.Namespace) -> int:
     """Build every case, diagnose it (in `--jobs` processes) and print the report."""
     families = [f.strip() for f in args.families.split(",") if f.strip()]
+    baseline = load_baseline(args.baseline) if args.baseline else None
     if args.jobs < 1:
         raise ValueError("--jobs must be >= 1")
     seeds = [args.seed] if args.seeds is None else _seeds(args.seeds)
@@ -721,15 +775,15 @@ def run(args: argparse.Namespace) -> int:
             for future in as_completed([pool.submit(run_case, c, moduli) for c in cases]):
                 done(future.result())
     order = {c: i for i, c in enumerate(cases)}
-    rows.sort(
-        key=lambda r: order[(r["record"]["family"], r["record"]["index"], r["record"]["seed"])]
-    )
+    rows.sort(key=lambda r: order[_key(r)])
     lines, figures = summarise(rows)
     if moduli:
         lines.insert(0, f"given as moduli only (no phase): {', '.join(moduli)}")
     figures["moduli"] = list(moduli)
     figures["elapsed_s"] = time.perf_counter() - t0
     figures["jobs"] = args.jobs
+    if baseline is not None:
+        lines += ["", *compare(rows, baseline)]
     print("\n".join(lines))
     print(f"elapsed {figures['elapsed_s']:.0f} s with {args.jobs} job(s)")
     write(figures)

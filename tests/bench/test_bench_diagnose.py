@@ -62,3 +62,36 @@ def test_moduli_give_the_cases_without_phase_and_no_longer_require_a_hidden_dela
     args = ["bench", "diagnose", "--datasets", "2", "--families", "oov,null", "--seed", "3"]
     assert main([*args, "--moduli", "all"]) == 0
     assert "given as moduli only (no phase): apparent_mass" in capsys.readouterr().out
+
+
+def test_a_baseline_lists_the_cases_whose_verdict_or_names_changed(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    args = ["bench", "diagnose", "--datasets", "2", "--families", "oov,null", "--seed", "3"]
+    assert main([*args, "--json", str(out)]) == 0
+    capsys.readouterr()
+    # the same cases again: deterministic, so nothing changed
+    assert main([*args, "--baseline", str(out)]) == 0
+    assert "changed: 0 case(s); right" in capsys.readouterr().out
+    # a baseline whose null case had named a delay and failed
+    doc = json.loads(out.read_text(encoding="utf-8"))
+    (null,) = [c for c in doc["cases"] if c["record"]["family"] == "null"]
+    was_right = null["score"]["pass"]
+    null["score"].update(verdict="explained", **{"pass": False})
+    null["left_out"] = [{"effect": "sensor_delay", "probability": 0.97}]
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(doc), encoding="utf-8")
+    assert main([*args, "--baseline", str(edited)]) == 0
+    text = capsys.readouterr().out
+    seed = null["record"]["seed"]
+    assert f"null #0 seed {seed}: explained [('sensor_delay', 0.97)] FAIL -> " in text
+    assert "against the baseline: 2 of 2 cases in both runs" in text
+    right = sum(c["score"]["pass"] for c in json.loads(out.read_text())["cases"])
+    assert f"changed: 1 case(s); right {right - was_right} -> {right} of 2" in text
+
+
+def test_a_baseline_that_is_no_bench_file_is_named(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"summary": {}}', encoding="utf-8")
+    args = ["bench", "diagnose", "--datasets", "2", "--families", "null", "--seed", "3"]
+    assert main([*args, "--baseline", str(bad)]) != 0
+    assert f"--baseline {bad}: not a bench diagnose --json file" in capsys.readouterr().err
