@@ -703,6 +703,10 @@ def _outcome(row: dict) -> tuple[str, tuple]:
     return row["score"]["verdict"], named
 
 
+def _mark(row: dict) -> str:
+    return "pass" if row["score"]["pass"] else "FAIL"
+
+
 def load_baseline(path: str) -> dict[tuple[str, int, int], dict]:
     """Return the cases of a ``--json`` file by (family, index, seed); ValueError naming the
     file when it is not one."""
@@ -717,21 +721,19 @@ def load_baseline(path: str) -> dict[tuple[str, int, int], dict]:
 def compare(rows: list[dict], baseline: dict) -> list[str]:
     """Return the report of `rows` against the `baseline` cases: the cases of both whose
     verdict or named effects differ, and the right count of each run over those cases."""
-    both = [r for r in rows if _key(r) in baseline]
-    lines = [f"against the baseline: {len(both)} of {len(rows)} cases in both runs"]
-    for r in both:
-        old = baseline[_key(r)]
-        if _outcome(old) != _outcome(r):
-            (v0, n0), (v1, n1) = _outcome(old), _outcome(r)
-            family, index, seed = _key(r)
+    pairs = [(baseline[_key(r)], r) for r in rows if _key(r) in baseline]
+    lines = [f"against the baseline: {len(pairs)} of {len(rows)} cases in both runs"]
+    for old, new in pairs:
+        (v0, n0), (v1, n1) = _outcome(old), _outcome(new)
+        if (v0, n0) != (v1, n1):
+            family, index, seed = _key(new)
             lines.append(
-                f"  {family} #{index} seed {seed}: {v0} {list(n0)} "
-                f"{'pass' if old['score']['pass'] else 'FAIL'} -> {v1} {list(n1)} "
-                f"{'pass' if r['score']['pass'] else 'FAIL'}"
+                f"  {family} #{index} seed {seed}: {v0} {list(n0)} {_mark(old)} -> "
+                f"{v1} {list(n1)} {_mark(new)}"
             )
-    before = sum(bool(baseline[_key(r)]["score"]["pass"]) for r in both)
-    after = sum(bool(r["score"]["pass"]) for r in both)
-    lines.append(f"changed: {len(lines) - 1} case(s); right {before} -> {after} of {len(both)}")
+    before = sum(bool(old["score"]["pass"]) for old, _ in pairs)
+    after = sum(bool(new["score"]["pass"]) for _, new in pairs)
+    lines.append(f"changed: {len(lines) - 1} case(s); right {before} -> {after} of {len(pairs)}")
     return lines
 
 
@@ -751,7 +753,7 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"[{len(rows)}/{len(cases)}] {rec['family']} #{rec['index']} {rec['label']:<22} "
             f"{_subset_name(rec['subset']):<8} -> {s['verdict']} {s['named'] or '[]'} "
-            f"{'pass' if s['pass'] else 'FAIL'} {row['seconds']:.1f} s",
+            f"{_mark(row)} {row['seconds']:.1f} s",
             file=sys.stderr,
             flush=True,
         )
