@@ -546,11 +546,30 @@ def _outside_plausible(
     if (
         np.isfinite(stderr)
         and min(abs(v - lo), abs(v - hi)) < 2 * stderr
-        and (null is None or abs(v - null) > 2 * stderr)
+        and (null is None or abs(v - null) > 2 * stderr or _element(module, name, null, lo, hi))
     ):
         return ""
     unit = _unit(module.PARAMETERS[name].unit)
     return f"{name} = {v:.4g}{unit} is outside the plausible {lo:g}-{hi:g}{unit}"
+
+
+def _element_roots(module: ModuleType | extensions.Rival) -> list[str]:
+    """Return the secondary elements of `module`: each parameter other than the size (the
+    first of the extension's ``grid``) that others ``depends`` on (a palm adapter's contact
+    compliance, with the contact damping acting through it). A channel or a term of a law is
+    not an element (`_Searcher._idle_channels`)."""
+    grid = getattr(module, "grid", None)
+    if not grid or getattr(module, "channel", None) or getattr(module, "terms", None):
+        return []
+    return sorted(set(getattr(module, "depends", {}).values()) - {next(iter(grid))})
+
+
+def _element(module: ModuleType | extensions.Rival, name: str, null, lo: float, hi: float) -> bool:
+    """Return whether `name` is a secondary element of `module` (`_element_roots`) with a
+    plausible null (a rigid contact). Within two standard errors of that null the data leave
+    it open, and a value they allow is plausible: the element is undetermined, not bent to
+    stand in for something else."""
+    return name in _element_roots(module) and null is not None and lo <= null <= hi
 
 
 def _at_bound(problem: Problem, u: np.ndarray) -> tuple[str, ...]:
@@ -881,11 +900,8 @@ class _Searcher:
         out = []
         for e in s.effects:
             module = self.modules[e]
-            if getattr(module, "channel", None) or getattr(module, "terms", None):
-                continue  # a channel or term at its null: `_idle_channels`
             depends, null = getattr(module, "depends", {}), extensions.null(module)
-            size = next(iter(module.grid))
-            for root in sorted(set(depends.values()) - {size}):
+            for root in _element_roots(module):
                 idle = [n for n in (root, *(d for d, m in depends.items() if m == root))
                         if n in s.free]  # fmt: skip
                 if root not in idle:

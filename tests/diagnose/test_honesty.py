@@ -75,6 +75,20 @@ def test_a_rigid_palm_adapter_is_named_and_the_over_cancelled_rig_it_equals_is_l
 
 
 @pytest.mark.slow
+def test_an_adapter_whose_contact_the_data_leave_open_is_named_without_the_glove_test():
+    # 14.6 g on a 3e5 N/m contact, apparent mass and transmissibility only: the glove is
+    # calibrated to the transmissibility, the contact compliance trades with it (1.2e-5
+    # +- 6e-6 m/N, beyond the plausible 1e-5 but within 2 sd of the rigid contact, itself
+    # plausible). Refused as bent, the adapter left a glove law named at probability 1
+    record, data = build_case("subsets", 11, 16)
+    assert "palm adapter 14.6 g" in record["description"]
+    assert set(data) == {"apparent_mass", "transmissibility"}
+    result = diagnose(data)
+    assert [e.effect for e in result.left_out] == ["interface_mass"], result.rejected
+    assert result.left_out[0].parameters["m_i"] == pytest.approx(0.0146, rel=0.15)
+
+
+@pytest.mark.slow
 def test_a_fold_refit_that_would_leave_the_basin_does_not_veto_a_true_filter():
     # an order-6 Butterworth filter in the transmissibility's reference channel, 7 % noise on
     # a coarse grid: the delay set fits within the noise, but refitted to half the bands the
@@ -717,7 +731,9 @@ def test_a_stiffness_channel_delay_and_a_rig_mass_are_told_apart_only_at_high_fr
     [
         (1.1e-5, 1e-6, True),  # 1 sd beyond the plausible 1e-5 m/N, 11 sd from the rigid null
         (1.1e-5, 4e-7, False),  # 2.5 sd beyond it: the data put it outside
-        (1.1e-5, 6e-6, False),  # within 2 sd of the range, but of the null too
+        # within 2 sd of the range and of the rigid null, itself a plausible contact: the data
+        # leave the contact open (an element, not the adapter's size)
+        (1.1e-5, 6e-6, True),
         (8e-6, 1e-4, True),  # inside the range, whatever the error
     ],
 )
@@ -728,4 +744,24 @@ def test_a_value_is_implausible_only_beyond_its_errors(h_c, stderr, plausible):
         values={"h_c": h_c}, summary=types.SimpleNamespace(stderr={"h_c": stderr})
     )
     reason = _outside_plausible(module, fit, "h_c")
+    assert (reason == "") == plausible, reason
+
+
+@pytest.mark.parametrize(
+    ("m_i", "stderr", "plausible"),
+    [
+        (8e-4, 3e-4, True),  # within 2 sd of the plausible 1 g, 2.7 sd from the null
+        (8e-4, 5e-4, False),  # within 2 sd of the range, but of the null too: too weak to tell
+        (8e-4, 5e-5, False),  # 4 sd below the range: the data put it outside
+    ],
+)
+def test_a_size_consistent_with_its_null_is_too_weak_to_be_plausible(m_i, stderr, plausible):
+    # the size's null (no adapter) lies outside its plausible range: a value the data cannot
+    # tell from it is no evidence of an adapter of plausible mass
+    module = extensions.get("interface_mass")
+    assert module.plausible["m_i"] == (0.001, 0.06) and extensions.null(module)["m_i"] == 0.0
+    fit = types.SimpleNamespace(
+        values={"m_i": m_i}, summary=types.SimpleNamespace(stderr={"m_i": stderr})
+    )
+    reason = _outside_plausible(module, fit, "m_i")
     assert (reason == "") == plausible, reason
