@@ -81,10 +81,17 @@ def log_residuals(model, measured, sigma_magnitude, sigma_phase) -> np.ndarray:
         ``ln|model / measured| / sigma_magnitude + i angle(model / measured) / sigma_phase``;
         where the ratio is zero or not finite, ``50`` (in noise units) instead.
     """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.log(model / measured)
-    ratio = np.where(np.isfinite(ratio), ratio, _NOT_FINITE + 0j)
-    return ratio.real / sigma_magnitude + 1j * ratio.imag / sigma_phase
+    # the modulus and the angle of the ratio, not its complex log: the same numbers (a complex
+    # log is the log of the modulus and the angle), in a third of the time
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ratio = model / measured
+        magnitude = np.log(np.abs(ratio))
+    phase = np.angle(ratio)
+    finite = np.isfinite(magnitude) & np.isfinite(phase)
+    return (
+        np.where(finite, magnitude, _NOT_FINITE) / sigma_magnitude
+        + 1j * np.where(finite, phase, 0.0) / sigma_phase
+    )
 
 
 def _first_bad(bad: np.ndarray, freq_hz) -> tuple[int, float]:

@@ -8,12 +8,29 @@ from app.calibrate import (
     NOISE_FLOOR_PHASE_RAD,
     Objective,
     calibrate,
+    log_residuals,
     rms_relative_error,
 )
 from app.physics import Spectrum, apparent_mass, dynamic_stiffness, paper_model
 from app.synthetic import synthetic_spectrum
 
 F = np.arange(20.0, 200.0 + 1, 2.0)
+
+
+def test_log_residual_is_the_log_ratio_per_noise_and_fifty_where_it_is_not_finite():
+    # ln(model / measured) by hand: 2x the measured modulus, 90 degrees ahead; half of it,
+    # 180 degrees apart (on the branch cut); a zero, a NaN and an infinite model
+    measured = np.array([1.0 + 1.0j, -2.0 + 0.0j, 3.0j, 1.0, 1.0])
+    model = np.array([2j * (1.0 + 1.0j), 1.0 + 0.0j, 0.0, np.nan, np.inf])
+    sm, sp = np.array([0.1, 0.2, 0.1, 0.1, 0.1]), np.array([0.05, 0.5, 0.05, 0.05, 0.05])
+    r = log_residuals(model, measured, sm, sp)
+    assert r[0] == pytest.approx(np.log(2.0) / 0.1 + 1j * (np.pi / 2) / 0.05, rel=1e-14)
+    assert r[1].real == pytest.approx(np.log(0.5) / 0.2, rel=1e-14)
+    assert abs(r[1].imag) == pytest.approx(np.pi / 0.5, rel=1e-14)  # either side of the cut
+    np.testing.assert_array_equal(r[2:], 50.0 / 0.1 + 0j)
+    # batched over leading axes, each row against the same measured spectrum
+    rows = log_residuals(np.stack([model[:2], 2 * model[:2]]), measured[:2], sm[:2], sp[:2])
+    assert rows[1, 0] - rows[0, 0] == pytest.approx(np.log(2.0) / 0.1, rel=1e-14)
 
 
 def test_paper_eq7_sum_of_squares_is_the_papers_error():
