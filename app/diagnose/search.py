@@ -94,7 +94,7 @@ null instead; what the effect keeps then faces its other rivals and the acceptan
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property, partial
 from types import ModuleType
@@ -638,6 +638,8 @@ class _Searcher:
         self.modules = {m.name: m for m in modules}
         self.free_base = base_free(evidence)
         self.base_values = base_values
+        #: The bands of the data's features: the calibrated base's, and those the nested null
+        #: moved within a quantity (`_moved`, added by `search`).
         self.base_mismatches = tuple(mismatches)
         self.objective = Objective(
             "noise",
@@ -1043,8 +1045,9 @@ class _Searcher:
     def reductions(self, before: SetFit, after: SetFit) -> list[tuple[Mismatch, float]]:
         """Return ``(band, share of its chi-square removed)`` for the bands of `before`.
 
-        Only bands of the calibrated base count (a band the refitted base creates while it
-        bends to another mismatch is no evidence). What remains of a band in `after` is the
+        Only bands of the calibrated base count, with those the refit moved within a
+        quantity (`_moved`): a band the refitted base creates while it bends to another
+        mismatch is no evidence. What remains of a band in `after` is the
         summed significance of its overlapping bands of the same quantity and kind.
         """
         out = []
@@ -1353,6 +1356,11 @@ def search(
     sr = _Searcher(model, evidence, modules, base_values, mismatches)
     report(0.1, "refitting the base model to all measurements (nested null)")
     null = sr.fit_null()
+    sr.base_mismatches += _moved(
+        sr.base_mismatches,
+        null.remaining,
+        [q for q, chi2 in null.chi2_by_quantity.items() if chi2 >= sr.base_chi2[q]],
+    )
     rejected: dict[str, str] = {}
     testable, untestable = [], []
     for m in modules:
@@ -1496,6 +1504,30 @@ def search(
         rivals={e: f for e, f in rivals.items() if e in current.effects},
         replaced={e: r for e, r in replaced.items() if e in current.effects},
     )
+
+
+def _moved(
+    base: Sequence[Mismatch], remaining: Sequence[Mismatch], bent: Collection[str] = ()
+) -> tuple[Mismatch, ...]:
+    """Return the bands of the nested null (`remaining`) that are features of the data though
+    they overlap no band of the calibrated base (`base`): those of each quantity the base
+    misses where the refit to all the data removed every band of the base and left others in
+    that same quantity, and fits it better than the base did (not in `bent`). The misfit moved
+    within the measurement, it did not go: the refit bent the base over the features it hides,
+    and the bands it leaves are what it cannot bend away (a distributed arm: the base's
+    apparent-mass phase band at 10-17 Hz refitted away, bands at 20-28 and 40-50 Hz left, the
+    apparent mass's chi-square down from the base's). A band of a quantity the base fits, or
+    of one the refit fits worse than the base (bent there to absorb another quantity's
+    mismatch: a transmissibility of the other sign convention, or a palm adapter in the
+    transmissibility test, bends the hand), stays the refit's, as do bands beside one that
+    overlaps.
+    """
+    out: list[Mismatch] = []
+    for q in sorted({b.quantity for b in base} - set(bent)):
+        left = [m for m in remaining if m.quantity == q]
+        if not any(m.overlaps_band(b) for m in left for b in base):
+            out += left
+    return tuple(out)
 
 
 def _added(small: SetFit, large: SetFit) -> str:

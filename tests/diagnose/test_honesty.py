@@ -11,12 +11,13 @@ from app.bench.diagnose import build_case
 from app.diagnose import diagnose, extensions
 from app.diagnose.diagnosis import EXPLAINED_PROBABILITY, _calibrate_base
 from app.diagnose.evidence import evaluate, gather, normalised_residuals
-from app.diagnose.locate import locate
+from app.diagnose.locate import Mismatch, locate
 from app.diagnose.search import (
     BIC_MARGIN,
     NAMED_INCLUSION,
     RHO_MAX,
     START_STEPS,
+    _moved,
     _outside_plausible,
     _rival,
     _Searcher,
@@ -57,6 +58,37 @@ def test_slopes_agree_within_noise_or_a_factor_two_of_one_sign():
     assert not _slopes_agree((100e-6, 1e-6), (250e-6, 1e-6))  # factor 2.5, beyond noise
     assert not _slopes_agree((-20e-6, 1e-6), (150e-6, 1e-6))  # opposite signs
     assert _slopes_agree((-20e-6, 60e-6), (150e-6, 30e-6))  # within 3 sd of the difference
+
+
+def test_a_misfit_the_refit_moves_within_a_measurement_stays_a_feature_of_the_data():
+    def band(q, lo, hi, kind="phase"):
+        return Mismatch(q, lo, hi, kind, 5.0, 5.0)
+
+    base = (band("apparent_mass", 10, 16), band("transmissibility", 300, 800))
+    # the refit removed the apparent mass's band and left two others there: they count
+    away = (band("apparent_mass", 228, 252), band("apparent_mass", 286, 400, "magnitude_under"))
+    # a band of the stiffness, which the base fits, is the refit's (bent for another quantity)
+    bent = (band("dynamic_stiffness", 100, 200),)
+    # the transmissibility keeps a band overlapping the base's: nothing there moved
+    kept = (band("transmissibility", 500, 600, "magnitude_under"), band("transmissibility", 40, 60))
+    assert _moved(base, away + bent + kept) == away
+    assert _moved(base, kept) == ()
+    assert _moved((), away) == ()  # no base band: nothing to move
+    # the refit fits the apparent mass worse than the base: bent there for another quantity
+    assert _moved(base, away + kept, bent=("apparent_mass",)) == ()
+
+
+@pytest.mark.slow
+def test_a_small_uncancelled_mass_whose_band_the_refit_moves_is_still_named():
+    # 0.4 g not cancelled in the apparent mass (a sweep's 0.15 strength): the base calibrated to
+    # the apparent mass alone misses its phase at 10-16 Hz; refitted to all the data it fits
+    # there and misses 228-400 Hz instead, where a mass shows. Those bands used to count for
+    # nothing (no band of the base overlaps them), no candidate was tested: `no_mismatch`
+    record, data = build_case("sweep", 7, 424249)
+    assert "0.40 g" in record["description"] and "not cancelled" in record["description"]
+    result = diagnose(data)
+    assert [e.effect for e in result.left_out] == ["uncancelled_mass"], result.rejected
+    assert result.left_out[0].parameters["m_ua"] == pytest.approx(4e-4, rel=0.3)
 
 
 @pytest.mark.slow
