@@ -722,19 +722,22 @@ def compare(rows: list[dict], baseline: dict) -> list[str]:
     """Return the report of `rows` against the `baseline` cases: the cases of both whose
     verdict or named effects differ, and the right count of each run over those cases."""
     pairs = [(baseline[_key(r)], r) for r in rows if _key(r) in baseline]
-    lines = [f"against the baseline: {len(pairs)} of {len(rows)} cases in both runs"]
+    changed = []
     for old, new in pairs:
         (v0, n0), (v1, n1) = _outcome(old), _outcome(new)
         if (v0, n0) != (v1, n1):
             family, index, seed = _key(new)
-            lines.append(
+            changed.append(
                 f"  {family} #{index} seed {seed}: {v0} {list(n0)} {_mark(old)} -> "
                 f"{v1} {list(n1)} {_mark(new)}"
             )
     before = sum(bool(old["score"]["pass"]) for old, _ in pairs)
     after = sum(bool(new["score"]["pass"]) for _, new in pairs)
-    lines.append(f"changed: {len(lines) - 1} case(s); right {before} -> {after} of {len(pairs)}")
-    return lines
+    return [
+        f"against the baseline: {len(pairs)} of {len(rows)} cases in both runs",
+        *changed,
+        f"changed: {len(changed)} case(s); right {before} -> {after} of {len(pairs)}",
+    ]
 
 
 def run(args: argparse.Namespace) -> int:

@@ -758,6 +758,13 @@ def test_a_stiffness_channel_delay_and_a_rig_mass_are_told_apart_only_at_high_fr
     assert predicted > 0  # a lead in the reference channel reads as a mass, not a lighter rig
 
 
+def _fitted(name: str, value: float, stderr: float):
+    """A fit of one parameter with its standard error, as `_outside_plausible` reads it."""
+    return types.SimpleNamespace(
+        values={name: value}, summary=types.SimpleNamespace(stderr={name: stderr})
+    )
+
+
 @pytest.mark.parametrize(
     ("h_c", "stderr", "plausible"),
     [
@@ -772,10 +779,7 @@ def test_a_stiffness_channel_delay_and_a_rig_mass_are_told_apart_only_at_high_fr
 def test_a_value_is_implausible_only_beyond_its_errors(h_c, stderr, plausible):
     module = extensions.get("interface_mass")
     assert module.plausible["h_c"] == (0.0, 1e-5) and extensions.null(module)["h_c"] == 0.0
-    fit = types.SimpleNamespace(
-        values={"h_c": h_c}, summary=types.SimpleNamespace(stderr={"h_c": stderr})
-    )
-    reason = _outside_plausible(module, fit, "h_c")
+    reason = _outside_plausible(module, _fitted("h_c", h_c, stderr), "h_c")
     assert (reason == "") == plausible, reason
 
 
@@ -792,8 +796,5 @@ def test_a_size_consistent_with_its_null_is_too_weak_to_be_plausible(m_i, stderr
     # tell from it is no evidence of an adapter of plausible mass
     module = extensions.get("interface_mass")
     assert module.plausible["m_i"] == (0.001, 0.06) and extensions.null(module)["m_i"] == 0.0
-    fit = types.SimpleNamespace(
-        values={"m_i": m_i}, summary=types.SimpleNamespace(stderr={"m_i": stderr})
-    )
-    reason = _outside_plausible(module, fit, "m_i")
+    reason = _outside_plausible(module, _fitted("m_i", m_i, stderr), "m_i")
     assert (reason == "") == plausible, reason
