@@ -476,8 +476,8 @@ def test_a_glove_scaled_alike_is_exactly_its_rival_a_hand_scaled_by_the_inverse(
     # TR = s K / (s K + S) = K / (K + S / s): the glove x s in the transmissibility test is a
     # hand whose driving-point stiffness there is S / s; with unequal factors they differ
     module = extensions.get("glove_preload")
-    glove, (hand,) = module.apply(BASE), module.rivals
-    hand = hand.apply(BASE)
+    glove = module.apply(BASE)
+    (hand,) = [r.apply(BASE) for r in module.rivals if r.name == "hand_in_tr"]
     for s in (0.6, 1.7):
         np.testing.assert_allclose(
             transmissibility(glove, FREQ_HZ, {"preload_k": s, "preload_c": s}),
@@ -487,6 +487,31 @@ def test_a_glove_scaled_alike_is_exactly_its_rival_a_hand_scaled_by_the_inverse(
     unequal = transmissibility(glove, FREQ_HZ, {"preload_k": 1.6, "preload_c": 0.8})
     mirrored = transmissibility(hand, FREQ_HZ, {"grip_k": 1 / 1.6, "grip_c": 1 / 0.8})
     assert np.max(np.abs(unequal / mirrored - 1)) > 0.01
+
+
+@pytest.mark.parametrize("hand_effect", [None, "arm_inertia"])
+def test_the_palm_tissue_rival_is_the_hand_with_its_tissue_scaled_in_the_transmissibility(
+    hand_effect,
+):
+    # the reference: the same hand built with k1 and c1 scaled, its transmissibility computed
+    # from scratch; the rival recovers the hand behind the tissue (an arm at the palm included)
+    # from S_hand alone
+    base = BASE if hand_effect is None else extensions.get(hand_effect).apply(BASE)
+    values = {} if hand_effect is None else {"m_arm": 1.2, "k_arm": 9e3, "c_arm": 40.0}
+    (rival,) = [r for r in extensions.get("glove_preload").rivals if r.name == "hand_tissue_in_tr"]
+    ext = rival.apply(base)
+    p = base.resolve(values)
+    for a, b in ((1.8, 1.3), (0.6, 2.0)):
+        scaled = dict(values, k1=a * p["k1"], c1=b * p["c1"])
+        np.testing.assert_allclose(
+            transmissibility(ext, FREQ_HZ, dict(values, tissue_k=a, tissue_c=b)),
+            transmissibility(base, FREQ_HZ, scaled),
+            rtol=1e-9,
+        )
+        np.testing.assert_array_equal(
+            apparent_mass(ext, FREQ_HZ, dict(values, tissue_k=a, tissue_c=b)),
+            apparent_mass(base, FREQ_HZ, values),
+        )
 
 
 def test_sensor_resonance_is_a_mass_on_a_spring_and_damper_driven_through_them():

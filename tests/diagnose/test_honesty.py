@@ -405,9 +405,12 @@ def test_a_preload_of_unequal_factors_is_not_said_to_be_a_gain_error():
 
 STAND_INS = [
     # the palm tissue x1.67 stiffer and x1.45 more damped in the transmissibility test only:
-    # no candidate describes it; a glove preload stands in, but the hand differing between the
-    # tests (the preload's rival) fits the transmissibility better
-    (("oov", 4, 6), "hand gripping harder", "glove_preload", ["hand whose driving-point"]),
+    # no candidate describes it; a glove preload stands in, but the palm tissue differing
+    # between the tests (the preload's rival) fits the transmissibility better, at the truth's
+    # factors (x1.65 and x1.45 fitted)
+    (("oov", 4, 6), "hand gripping harder", "glove_preload",
+     ["contact tissue in the transmissibility test is x1.65 as stiff and x1.45 as damped",
+      "the palm tissue differing between the tests"]),
     # a 0.6 g palm adapter in the transmissibility test: the delay fitted in the apparent mass
     # alone removed a transmissibility phase band, carried there by the refitted hand; its
     # signature is the apparent mass's phase

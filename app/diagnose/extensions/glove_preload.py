@@ -36,7 +36,11 @@ factors the two differ, because the glove's and the hand's stiffness change diff
 frequency, and the data decide when they can. The effect is at most as likely as it is against
 the best plausible rival, and a rival better by more than the search's BIC margin removes it:
 the transmissibility test then differs from the others by physics no candidate names. Hand
-factors are plausible within 0.4-2.5 (bounds 0.125-8).
+factors are plausible within 0.4-2.5 (bounds 0.125-8). The second rival is the palm tissue
+differing between the tests, what a harder grip changes first: the contact tissue ``k1 + i omega
+c1`` of the transmissibility test scaled by ``tissue_k`` (storage) and ``tissue_c`` (loss), the
+rest of the hand behind it (recovered from ``S_hand``: ``1 / (S_hand + omega^2 m_ts) - 1 /
+E_t``) kept; same plausible factors.
 
 Ranges: the factors fit in log space within 0.2-8; plausible 0.5-4. The tangent (dynamic)
 stiffness of a foam depends on its static strain: past the linear-elastic start the cell walls
@@ -115,6 +119,29 @@ def _hand_in_tr(omega: np.ndarray, s_hand: np.ndarray, k_g: np.ndarray, p: dict)
     return p["grip_k"] * s_hand.real + 1j * p["grip_c"] * s_hand.imag, k_g
 
 
+def _tissue_in_tr(omega: np.ndarray, s_hand: np.ndarray, k_g: np.ndarray, p: dict):
+    """Return the hand of the TR test with its contact tissue ``k1 + i omega c1`` scaled by
+    ``tissue_k`` (storage) and ``tissue_c`` (loss), and `k_g` unchanged.
+
+    The hand is the contact mass ``m_ts`` on the tissue element ``E_t`` in series with the
+    rest of the hand behind it: ``S_hand = -omega^2 m_ts + 1 / (1 / E_t + Y_in)``. The rest's
+    compliance ``Y_in = 1 / (S_hand + omega^2 m_ts) - 1 / E_t`` follows from `s_hand` (whatever
+    the hand variants put behind the tissue: an arm at the palm), and is kept.
+    """
+    e_t = p["k1"] + 1j * omega * p["c1"]
+    y_in = 1.0 / (s_hand + omega**2 * p["m_ts"]) - 1.0 / e_t
+    e_tr = p["tissue_k"] * p["k1"] + 1j * omega * p["tissue_c"] * p["c1"]
+    return -(omega**2) * p["m_ts"] + 1.0 / (1.0 / e_tr + y_in), k_g
+
+
+def _describe_tissue(values: dict) -> str:
+    return (
+        "a hand whose contact tissue in the transmissibility test is "
+        f"x{values['tissue_k']:.3g} as stiff and x{values['tissue_c']:.3g} as damped as in the "
+        "apparent-mass test (the palm tissue compressed by a harder grip or push)"
+    )
+
+
 def _describe_hand(values: dict) -> str:
     return (
         "a hand whose driving-point stiffness in the transmissibility test is "
@@ -138,6 +165,25 @@ rivals = (
         grid={"grip_k": (0.5, 0.8, 1.25, 2.0), "grip_c": (0.5, 1.0, 2.0)},
         transform=_hand_in_tr,
         describe=_describe_hand,
+        advice=(
+            "Measure the apparent mass under the transmissibility test's grip and push, or the "
+            "glove's dynamic stiffness under its static load there."
+        ),
+    ),
+    Rival(
+        name="hand_tissue_in_tr",
+        title="the palm tissue differing between the tests",
+        stage="coupling",
+        PARAMETERS=ParameterTable(
+            [
+                Parameter("tissue_k", "1", 1.0, (0.125, 8.0), "tissue stiffness factor", "other"),
+                Parameter("tissue_c", "1", 1.0, (0.125, 8.0), "tissue damping factor", "other"),
+            ]
+        ),
+        plausible={"tissue_k": (0.4, 2.5), "tissue_c": (0.4, 2.5)},
+        grid={"tissue_k": (0.5, 0.8, 1.25, 2.0), "tissue_c": (0.5, 1.0, 2.0)},
+        transform=_tissue_in_tr,
+        describe=_describe_tissue,
         advice=(
             "Measure the apparent mass under the transmissibility test's grip and push, or the "
             "glove's dynamic stiffness under its static load there."
