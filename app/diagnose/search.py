@@ -49,7 +49,9 @@ a. *signature*: the mismatch bands of the calibrated base that ``e`` removes (ba
    (`_Searcher.slope_reason`);
 b. *identifiability*: it has at least one identifiable parameter (above);
 c. *held-out evidence*: two-fold cross-validation over interleaved 1/6-octave bands (each fold
-   refined from the full fit for `CV_STEPS` steps, within `CV_RADIUS` of it) must not be
+   refined from the full fit for `CV_STEPS` steps, within `CV_RADIUS` of it; the lowest and
+   highest band of each quantity train both folds and are never held out, so that a held-out
+   band is predicted between fitted ones, not extrapolated beyond the data) must not be
    against it: the held-out chi-square may not rise by more than `CV_TOLERANCE` noise standard
    deviations (not made where a fold holds fewer frequencies than the set's free
    parameters: a third-octave transmissibility alone);
@@ -480,14 +482,25 @@ def subsample(evidence: Evidence, masks: dict) -> Evidence:
     return Evidence(spectra, noise, keep, evidence.warnings)
 
 
-def _folds(evidence: Evidence, masks: dict) -> list[dict]:
-    """Return two complementary ``{quantity: mask}`` folds of interleaved bands."""
-    folds = [{}, {}]
+def _folds(evidence: Evidence, masks: dict) -> list[tuple[dict, dict]]:
+    """Return the two ``(train, test)`` folds (``{quantity: mask}`` each) of interleaved bands.
+
+    The inner bands of each quantity alternate between the folds' tests; its lowest and
+    highest band are never held out, and train both folds: a held-out band is then always
+    framed by fitted ones. A fit predicting an edge band from the bands on one side of it
+    extrapolates beyond the data, where what only that band pinned (a palm-arm stiffness
+    below the lowest fitted frequency) is free: the held-out chi-square there measures the
+    fold fit's extrapolation, not whether the set's shape predicts the data.
+    """
+    folds: list[tuple[dict, dict]] = [({}, {}), ({}, {})]
     for q, s in evidence.spectra.items():
-        label = np.zeros(s.freq_hz.size, dtype=int)
-        for k, idx in enumerate(bands(s.freq_hz)):
+        label = np.full(s.freq_hz.size, -1)
+        groups = bands(s.freq_hz)
+        for k, idx in enumerate(groups[1:-1]):
             label[idx] = k % 2
-        folds[0][q], folds[1][q] = (label == 0) & masks[q], (label == 1) & masks[q]
+        for k, (train, test) in enumerate(folds):
+            test[q] = (label == k) & masks[q]
+            train[q] = (label != k) & masks[q]
     return folds
 
 
@@ -634,7 +647,7 @@ class _Searcher:
         self.folds = _folds(self.evidence, self.masks)
         #: Frequencies in the smaller fold (a set with more free parameters is not
         #: cross-validated: `held_out`).
-        self.fold_points = min(sum(int(m.sum()) for m in fold.values()) for fold in self.folds)
+        self.fold_points = min(sum(int(m.sum()) for m in train.values()) for train, _ in self.folds)
         self.modules = {m.name: m for m in modules}
         self.free_base = base_free(evidence)
         self.base_values = base_values
@@ -978,7 +991,7 @@ class _Searcher:
         key = (s.effects, s.free, s.chi2)
         if key not in self._cv:
             total = 0.0
-            for train, test in (self.folds, self.folds[::-1]):
+            for train, test in self.folds:
                 f = self.fit(s.model, [s.values], s.free, train, CV_STEPS, radius=CV_RADIUS)
                 r = normalised_residuals(self.evidence, evaluate(s.model, self.evidence, f.values))
                 total += float(sum(np.sum(np.abs(r[q][test[q]]) ** 2) for q in r))

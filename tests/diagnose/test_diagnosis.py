@@ -375,11 +375,15 @@ def test_a_delay_that_is_a_resonances_seismic_lag_is_not_called_explained(seed):
         assert float(re.search(r"with Q = ([0-9.]+)", note)[1]) == pytest.approx(3.0, rel=0.2)
 
 
-def test_third_octave_transmissibility_alone_is_diagnosed():
-    """ISO 10819 reports a transmissibility in third-octave bands (25-1250 Hz: 18 values), too
-    few for the two-fold held-out check with the hand and the glove free: the diagnosis still
+@pytest.mark.parametrize(("top_hz", "checked"), [(1250.0, True), (500.0, False)])
+def test_third_octave_transmissibility_alone_is_diagnosed(top_hz, checked):
+    """ISO 10819 reports a transmissibility in third-octave bands (25-1250 Hz: 18 values). The
+    two-fold held-out check holds out inner bands only (the edge bands train both folds): 12
+    of the 18 frequencies train each fold, enough for the 11 parameters of the hand, the glove
+    and a resonance; to 500 Hz (14 values) a fold trains on fewer, and the diagnosis still
     runs, says that check was not made, and names the mounting resonance at its frequency."""
     f = 1000 * 2.0 ** (np.arange(-16, 2) / 3)
+    f = f[f <= top_hz * 1.01]
     truth = transducer_resonance(paper_model(), f_r=700.0, q=5.0)
     clean = {"transmissibility": Spectrum(f, transmissibility(truth, f), "transmissibility")}
     result = diagnose(noisy(clean, 1, sigma=0.03, sigma_deg=1.5, with_std=False))
@@ -387,9 +391,13 @@ def test_third_octave_transmissibility_alone_is_diagnosed():
     check_contract(d, ("transmissibility",))
     assert [e["effect"] for e in d["left_out"]] == ["sensor_resonance"]
     effect = d["left_out"][0]
-    assert effect["evidence"]["held_out_chi2_reduction"] is None
-    assert "cannot be checked on held-out bands" in effect["explanation"]
-    assert any(n.startswith("Too few frequencies for the held-out check") for n in d["limitations"])
+    note = "Too few frequencies for the held-out check"
+    too_few = any(n.startswith(note) for n in d["limitations"])
+    if checked:
+        assert effect["evidence"]["held_out_chi2_reduction"] > 0 and not too_few
+    else:
+        assert effect["evidence"]["held_out_chi2_reduction"] is None and too_few
+        assert "cannot be checked on held-out bands" in effect["explanation"]
     # the response accelerometer's resonance multiplies the ratio: t_res > 0, 1 / t_res = f_r
     assert 1 / effect["parameters"]["t_res_tr"] == pytest.approx(700.0, rel=0.1)
 

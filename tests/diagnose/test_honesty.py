@@ -11,12 +11,13 @@ from app.bench.diagnose import build_case
 from app.diagnose import diagnose, extensions
 from app.diagnose.diagnosis import EXPLAINED_PROBABILITY, _calibrate_base
 from app.diagnose.evidence import evaluate, gather, normalised_residuals
-from app.diagnose.locate import Mismatch, locate
+from app.diagnose.locate import Mismatch, bands, locate
 from app.diagnose.search import (
     BIC_MARGIN,
     NAMED_INCLUSION,
     RHO_MAX,
     START_STEPS,
+    _folds,
     _moved,
     _outside_plausible,
     _rival,
@@ -602,6 +603,41 @@ def test_a_rival_of_one_channel_takes_that_channel_only():
     # fitted in place of the whole effect, it must take the 8 g too: it runs outside its
     # plausible range (or falls with frequency), and does not count
     assert entire is None, entire
+
+
+def test_the_folds_hold_out_inner_bands_only_each_framed_by_fitted_ones():
+    # every inner band held out once, edges never; a fold trains on all it does not test
+    _, data = build_case("null", 0, 3)
+    evidence = gather(data)
+    masks = {q: np.ones(s.freq_hz.size, bool) for q, s in evidence.spectra.items()}
+    masks["apparent_mass"][5] = False  # a point left out of the fits is in no fold
+    folds = _folds(evidence, masks)
+    assert len(folds) == 2
+    for q, s in evidence.spectra.items():
+        groups = bands(s.freq_hz)
+        tested = [np.flatnonzero(test[q]) for _, test in folds]
+        assert not set(tested[0]) & set(tested[1])
+        inner = np.concatenate(groups[1:-1])
+        assert sorted(np.concatenate(tested)) == sorted(i for i in inner if masks[q][i])
+        for train, test in folds:
+            np.testing.assert_array_equal(train[q], masks[q] & ~test[q])
+            assert train[q][groups[0]].any() and train[q][groups[-1]].any()
+        for k, g in enumerate(groups[1:-1]):  # interleaved: neighbours in different folds
+            assert folds[k % 2][1][q][g[masks[q][g]]].all()
+
+
+@pytest.mark.slow
+def test_a_fit_is_not_refused_for_what_its_folds_extrapolate_below_the_data():
+    # a distributed forearm (4 segments, first mode 87 Hz) behind a wrist of 9.9 kN/m: the
+    # one-mass arm fits best (chi-square 432, the tissue layer's 480). Held out, the lowest
+    # apparent-mass band (10 Hz) was predicted from the bands above it alone: the fold's
+    # palm-arm stiffness, pinned by that band only, moved, and the held-out chi-square rose
+    # by 734 there (1333 against the null's 846); the arm was refused and a tissue layer named
+    record, data = build_case("single", 8, 11)
+    assert "distributed arm" in record["description"]
+    result = diagnose(data)
+    assert [e.effect for e in result.left_out] == ["arm_inertia"], result.rejected
+    assert result.left_out[0].scores["held_out_chi2_reduction"] > 0
 
 
 def test_the_held_out_score_is_of_the_fit_given_not_of_an_earlier_fit_of_its_effects():
