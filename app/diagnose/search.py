@@ -66,7 +66,11 @@ e. *through its part*: a transmissibility band counts for ``e`` (in a) only as f
    substituted (the mechanical-impedance model); the rest counts as carried by the refitted
    base.
 
-A refused effect is removed, the set refitted and checked again.
+A refused effect is removed, the set refitted and checked again; it is tried again once the
+set it was refused from has changed (what it was refused for may have belonged to an effect
+the set did not yet hold). Of two sets, one holding every effect of the other and more is the
+larger model in a BIC difference, and its dispersions score it, whatever channels the data
+left idle in it (`bic_difference`).
 
 **Probabilities**: BIC weights ``exp(-BIC / 2)`` over two hypotheses per admissible set fitted
 (the null included; sets holding a refused effect, or ruled out by a rule when tried,
@@ -326,17 +330,21 @@ def dispersions(chi2_by_quantity: dict, n_by_quantity: dict, inflation: dict, k:
     }
 
 
-def _compared(c_large: dict, k_large: int, small: SetFit) -> dict:
+def _compared(c_large: dict, k_large: int, small: SetFit, holds_small: bool = False) -> dict:
     """Return the dispersions of a comparison of `small` with a model of `k_large` free
-    parameters and dispersions `c_large`: those, raised to `small`'s where that has more."""
-    if k_large < small.k:
+    parameters and dispersions `c_large`: those, raised to `small`'s where that has more
+    parameters, unless the model holds every effect of `small` (`holds_small`: it is the
+    larger model whatever channels the data left idle in it)."""
+    if k_large < small.k and not holds_small:
         return {q: max(v, small.dispersion[q]) for q, v in c_large.items()}
     return c_large
 
 
 def bic_difference(small: SetFit, large: SetFit) -> float:
-    """Return ``BIC(large) - BIC(small)`` with the larger model's dispersions."""
-    c = _compared(large.dispersion, large.k, small)
+    """Return ``BIC(large) - BIC(small)`` with the larger model's dispersions (of the set that
+    holds the other's effects and more, when one does)."""
+    holds = set(small.effects) < set(large.effects)
+    c = _compared(large.dispersion, large.k, small, holds)
     return large.scaled_chi2(c) - small.scaled_chi2(c) + (large.k - small.k) * np.log(large.n)
 
 
@@ -1384,6 +1392,10 @@ def search(
         (testable if sr.identifiable[m.name] else untestable).append(m.name)
     current = null
     refused: set[str] = set()
+    #: The set each effect was last refused from: it is tried again once the set differs, as
+    #: what it was refused for (mismatches carried by the refitted base, a held-out rise) may
+    #: belong to an effect the set did not yet hold.
+    refused_from: dict[str, tuple[str, ...]] = {}
     ruled_out: set[tuple[str, ...]] = set()
     for step in range(MAX_EFFECTS):
         # an effect can only explain mismatches of the quantities its signature names, or of
@@ -1395,7 +1407,7 @@ def search(
             e
             for e in testable
             if e not in current.effects
-            and e not in refused
+            and refused_from.get(e) != current.effects
             and (set(signature(sr.modules[e])) | sr.told(e, sr.identifiable[e])) & missed
         ]
         if not pool:
@@ -1438,11 +1450,14 @@ def search(
                         f"{reasons[undone[0]]}; it stands in for what {undone[0]} explains"
                     )
                     refused.add(e)
+                    refused_from[e] = accepted.effects
                 current = accepted
                 break
             rejected[bad[0]] = reasons[bad[0]]
             refused.add(bad[0])
             current = sr.without(current, bad[0])
+            refused_from[bad[0]] = current.effects
+        refused -= set(current.effects)  # refused from another set, accepted in this one
         rejected = {e: r for e, r in rejected.items() if e not in current.effects}
     report(0.88, "fitting the rivals of the chosen effects")
     rivals, replaced = {}, {}

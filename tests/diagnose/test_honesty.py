@@ -17,6 +17,7 @@ from app.diagnose.search import (
     NAMED_INCLUSION,
     RHO_MAX,
     START_STEPS,
+    SetFit,
     _folds,
     _moved,
     _outside_plausible,
@@ -25,6 +26,7 @@ from app.diagnose.search import (
     _slopes_agree,
     _unknown_chi2,
     _weights,
+    bic_difference,
     correlation_inflation,
 )
 from app.physics import (
@@ -638,6 +640,55 @@ def test_a_fit_is_not_refused_for_what_its_folds_extrapolate_below_the_data():
     result = diagnose(data)
     assert [e.effect for e in result.left_out] == ["arm_inertia"], result.rejected
     assert result.left_out[0].scores["held_out_chi2_reduction"] > 0
+
+
+@pytest.mark.slow
+def test_a_fixture_mass_is_named_with_a_mount_resonance_whose_idle_channels_it_frees():
+    # a mount resonance in the transmissibility's reference channel and a 4 g handle not
+    # cancelled in the apparent mass (compound #5 seed 11): with the mass, two of the
+    # resonance's channels are idle and the set has fewer free parameters than the resonance
+    # alone; scored with the resonance's dispersions (the apparent mass missed by 100x its
+    # noise) the mass was left out and the resonance named at 1/2
+    record, data = build_case("compound", 5, 11)
+    assert "compliant mount" in record["description"] and "not cancelled" in record["description"]
+    result = diagnose(data)
+    assert result.verdict == "explained"
+    assert {e.effect for e in result.left_out} == {"sensor_resonance", "uncancelled_mass"}
+
+
+@pytest.mark.slow
+def test_an_effect_refused_from_one_set_is_tried_again_in_the_next():
+    # two tissue layers and a glove compressed harder in the transmissibility test (compound
+    # #6 seed 11): the preload, refused from the empty set (what it removed there the
+    # refitted hand carried), was never tried again once the tissue layer was accepted
+    record, data = build_case("compound", 6, 11)
+    assert "two tissue layers" in record["description"]
+    assert "glove compressed" in record["description"]
+    named = {e.effect for e in diagnose(data).left_out}
+    assert named == {"tissue_layer", "glove_preload"}
+
+
+def _scored(effects, k: int, chi2: float, n: int = 600) -> SetFit:
+    """A set fit scored on one quantity: `k` free parameters, chi-square `chi2` of `n`."""
+    return SetFit(
+        effects=effects, model=None, values={}, free=tuple(f"p{i}" for i in range(k)),
+        fixed=(), chi2=chi2, n=n, chi2_by_quantity={"apparent_mass": chi2}, remaining=(),
+        n_by_quantity={"apparent_mass": n},
+    )  # fmt: skip
+
+
+def test_a_set_holding_more_effects_is_the_larger_model_whatever_channels_it_left_idle():
+    # a mount resonance in three channels (13 parameters) misfits by 5x its noise; with a
+    # fixture mass added, two of its channels are idle (12 parameters) and the fit is within
+    # noise: the set with both is the larger model, and its dispersion scores the comparison
+    small = _scored(("sensor_resonance",), 13, 3000.0)
+    both = _scored(("sensor_resonance", "uncancelled_mass"), 12, 620.0)
+    c_both, c_small = 620.0 / (600 - 12), 3000.0 / (600 - 13)
+    assert bic_difference(small, both) == pytest.approx((620 - 3000) / c_both - np.log(600))
+    # a set that does not hold the other's effects: neither is nested, the larger dispersion
+    other = _scored(("sensor_delay",), 12, 620.0)
+    expected = (620 - 3000) / max(c_both, c_small) - np.log(600)
+    assert bic_difference(small, other) == pytest.approx(expected)
 
 
 def test_the_held_out_score_is_of_the_fit_given_not_of_an_earlier_fit_of_its_effects():
