@@ -30,7 +30,8 @@ effect whose set lowers the BIC most, by more than `BIC_MARGIN`, provided the se
 (`_implausible`) and explains at least one mismatch band the current set still has; after
 each addition, drop any effect whose removal costs less than `BIC_MARGIN`. Each new set
 starts from the current set's fit (warm start) with the new effect's parameters at the best
-points of its screening grid (`_screen`). Up to `MAX_EFFECTS` effects.
+points of its screening grid (`_screen`). Up to `MAX_EFFECTS` effects, in up to `MAX_STEPS`
+forward steps: a step whose addition the acceptance below refuses does not use up an effect.
 
 **Acceptance** of every effect ``e`` of the chosen set ``S`` (`_reject`), against ``S`` without
 ``e``:
@@ -136,6 +137,7 @@ __all__ = [
     "CV_TOLERANCE",
     "FIT_POINTS",
     "MAX_EFFECTS",
+    "MAX_STEPS",
     "RivalFit",
     "Search",
     "SetFit",
@@ -158,6 +160,8 @@ THROUGH = {"hand": "apparent_mass", "glove": "dynamic_stiffness"}
 FIT_POINTS = 100
 #: Most effects in one explanation.
 MAX_EFFECTS = 3
+#: Most forward steps, those that end in refusing what they added included.
+MAX_STEPS = 2 * MAX_EFFECTS
 #: Local-solver steps from each screened start, and of the final polish of a set.
 START_STEPS = 12
 POLISH_STEPS = 60
@@ -1397,7 +1401,9 @@ def search(
     #: belong to an effect the set did not yet hold.
     refused_from: dict[str, tuple[str, ...]] = {}
     ruled_out: set[tuple[str, ...]] = set()
-    for step in range(MAX_EFFECTS):
+    for step in range(MAX_STEPS):
+        if len(current.effects) >= MAX_EFFECTS:
+            break
         # an effect can only explain mismatches of the quantities its signature names, or of
         # those that tell it from the base (rule e)
         missed = {
@@ -1414,7 +1420,7 @@ def search(
             break
         trials = []
         for i, e in enumerate(pool):
-            report(0.15 + 0.6 * (step + i / len(pool)) / MAX_EFFECTS, f"testing {e}")
+            report(0.15 + 0.6 * (step + i / len(pool)) / MAX_STEPS, f"testing {e}")
             trials.append(sr.fit_set((*current.effects, e), current, START_STEPS))
         trials.sort(key=lambda t: bic_difference(current, t))
         trials[:POLISH_BEST] = [sr.polish(t) for t in trials[:POLISH_BEST]]

@@ -668,6 +668,20 @@ def test_an_effect_refused_from_one_set_is_tried_again_in_the_next():
     assert named == {"tissue_layer", "glove_preload"}
 
 
+@pytest.mark.slow
+def test_a_step_that_refuses_what_it_added_does_not_use_up_an_effect():
+    # a fractional Zener foam and a 550 Hz mount resonance in the stiffness test's motion
+    # channel (compound #4 seed 6): a delay and a preload, each added and then refused, used
+    # two of the three forward steps, the resonance's last try fell short of the margin, and
+    # the glove law was named alone at 1/2
+    record, data = build_case("compound", 4, 6)
+    assert "fractional Zener" in record["description"]
+    assert "compliant mount" in record["description"]
+    result = diagnose(data)
+    assert result.verdict == "explained"
+    assert {e.effect for e in result.left_out} == {"glove_viscoelasticity", "sensor_resonance"}
+
+
 def _scored(effects, k: int, chi2: float, n: int = 600) -> SetFit:
     """A set fit scored on one quantity: `k` free parameters, chi-square `chi2` of `n`."""
     return SetFit(
