@@ -150,6 +150,12 @@ def _describe_hand(values: dict) -> str:
     )
 
 
+#: What tells either rival from a preload: the other measurements under the same grip and load.
+_GRIP_ADVICE = (
+    "Measure the apparent mass under the transmissibility test's grip and push, or the "
+    "glove's dynamic stiffness under its static load there."
+)
+
 rivals = (
     Rival(
         name="hand_in_tr",
@@ -165,10 +171,7 @@ rivals = (
         grid={"grip_k": (0.5, 0.8, 1.25, 2.0), "grip_c": (0.5, 1.0, 2.0)},
         transform=_hand_in_tr,
         describe=_describe_hand,
-        advice=(
-            "Measure the apparent mass under the transmissibility test's grip and push, or the "
-            "glove's dynamic stiffness under its static load there."
-        ),
+        advice=_GRIP_ADVICE,
     ),
     Rival(
         name="hand_tissue_in_tr",
@@ -184,9 +187,6 @@ rivals = (
         grid={"tissue_k": (0.5, 0.8, 1.25, 2.0), "tissue_c": (0.5, 1.0, 2.0)},
         transform=_tissue_in_tr,
         describe=_describe_tissue,
-        advice=(
-            "Measure the apparent mass under the transmissibility test's grip and push, or the "
-            "glove's dynamic stiffness under its static load there."
-        ),
+        advice=_GRIP_ADVICE,
     ),
 )
