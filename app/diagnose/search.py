@@ -334,21 +334,20 @@ def dispersions(chi2_by_quantity: dict, n_by_quantity: dict, inflation: dict, k:
     }
 
 
-def _compared(c_large: dict, k_large: int, small: SetFit, holds_small: bool = False) -> dict:
+def _compared(c_large: dict, k_large: int, small: SetFit) -> dict:
     """Return the dispersions of a comparison of `small` with a model of `k_large` free
-    parameters and dispersions `c_large`: those, raised to `small`'s where that has more
-    parameters, unless the model holds every effect of `small` (`holds_small`: it is the
-    larger model whatever channels the data left idle in it)."""
-    if k_large < small.k and not holds_small:
+    parameters and dispersions `c_large`: those, raised to `small`'s where that has more."""
+    if k_large < small.k:
         return {q: max(v, small.dispersion[q]) for q, v in c_large.items()}
     return c_large
 
 
 def bic_difference(small: SetFit, large: SetFit) -> float:
-    """Return ``BIC(large) - BIC(small)`` with the larger model's dispersions (of the set that
-    holds the other's effects and more, when one does)."""
-    holds = set(small.effects) < set(large.effects)
-    c = _compared(large.dispersion, large.k, small, holds)
+    """Return ``BIC(large) - BIC(small)`` with the larger model's dispersions: of the set that
+    holds the other's effects and more, when one does, whatever channels the data left idle
+    in it (fewer free parameters)."""
+    nested = set(small.effects) < set(large.effects)
+    c = large.dispersion if nested else _compared(large.dispersion, large.k, small)
     return large.scaled_chi2(c) - small.scaled_chi2(c) + (large.k - small.k) * np.log(large.n)
 
 
